@@ -1,0 +1,132 @@
+//! The bonded-particle law: linear contact + linear parallel bond + optional effects.
+//!
+//! This is PFC's `linearpbond` model assembled from the stages of [`super`]: the linear
+//! contact acts while the disks overlap, the bond acts while it is intact whatever the gap,
+//! and the effect `E` (by default none) gets the last word.
+
+use super::effects::Effect;
+use super::linear::{assemble, LinearContact};
+use super::parallel_bond::{Bond, ParallelBond};
+use super::{BondStatus, ContactLaw, Interaction, Kinematics, PairStiffness};
+use crate::real::Real;
+
+/// Per-contact history of the bonded-particle law.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BondedHistory<R: Real, S> {
+    /// Shear force of the linear contact on `i` along `t`, N.
+    pub fs: R,
+    /// The cement.
+    pub bond: Bond<R>,
+    /// The effect's own per-contact state.
+    pub effect: S,
+}
+
+/// Linear contact and parallel bond, plus the effect `E` (`()` = baseline).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct BondedParticleLaw<R: Real, E = ()> {
+    /// Stages 1 and 2.
+    pub contact: LinearContact<R>,
+    /// Stage 3.
+    pub bond: ParallelBond<R>,
+    /// Stage 4.
+    pub effect: E,
+    tan_fa: R,
+}
+
+impl<R: Real, E: Effect<R>> BondedParticleLaw<R, E> {
+    /// Composes the law; derived constants are computed here, once per run.
+    pub fn new(contact: LinearContact<R>, bond: ParallelBond<R>, effect: E) -> Self {
+        BondedParticleLaw { contact, bond, effect, tan_fa: bond.tan_fa() }
+    }
+}
+
+impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
+    type History = BondedHistory<R, E::State>;
+
+    #[inline(always)]
+    fn interact(&self, k: &Kinematics<R>, h: &mut Self::History, dt: R) -> Interaction<R> {
+        let (kn, ks) = self.contact.stiffness(k.ri, k.rj);
+        let touching = k.gap < R::ZERO;
+        let (normal, shear) = if touching {
+            let normal = self.contact.normal(kn, k);
+            (normal, self.contact.tangential(ks, k, &mut h.fs, normal, dt))
+        } else {
+            h.fs = R::ZERO;
+            (R::ZERO, R::ZERO)
+        };
+        let b = &mut h.bond;
+        if b.status == BondStatus::Intact {
+            let s = self.bond.section(k.ri, k.rj);
+            self.bond.load(&s, k, b, dt);
+            let st = self.bond.stress(&s, b);
+            let status = self.effect.failure(&self.bond, self.tan_fa, &s, b, &st, &mut h.effect);
+            if status != BondStatus::Intact {
+                b.status = status;
+                b.fn_ = R::ZERO;
+                b.fs = R::ZERO;
+                b.m = R::ZERO;
+            }
+        }
+        let mut out = assemble(k, normal + b.fn_, shear + b.fs);
+        out.torque_i += b.m;
+        out.torque_j -= b.m;
+        self.effect.extras(k, normal, &mut out, &mut h.effect, dt);
+        out
+    }
+
+    #[inline(always)]
+    fn cohesive(h: &Self::History) -> bool {
+        h.bond.status == BondStatus::Intact
+    }
+
+    #[inline(always)]
+    fn separated(h: &mut Self::History) {
+        h.fs = R::ZERO;
+    }
+
+    #[inline(always)]
+    fn retain(h: &Self::History) -> bool {
+        h.bond.status != BondStatus::None
+    }
+
+    fn stiffness(&self, k: &Kinematics<R>, h: &Self::History) -> PairStiffness<R> {
+        let (kn, ks) = self.contact.stiffness(k.ri, k.rj);
+        let mut p = PairStiffness {
+            translational: kn + ks,
+            rotational_i: ks * k.ri * k.ri,
+            rotational_j: ks * k.rj * k.rj,
+        };
+        if h.bond.status == BondStatus::Intact {
+            let s = self.bond.section(k.ri, k.rj);
+            p.translational += (s.kn + s.ks) * s.area;
+            p.rotational_i += s.kn * s.inertia + s.ks * s.area * k.ri * k.ri;
+            p.rotational_j += s.kn * s.inertia + s.ks * s.area * k.rj * k.rj;
+        }
+        p
+    }
+
+    fn energy(&self, k: &Kinematics<R>, h: &Self::History) -> R {
+        let (kn, ks) = self.contact.stiffness(k.ri, k.rj);
+        let contact = if k.gap < R::ZERO {
+            R::HALF * (kn * k.gap * k.gap + h.fs * h.fs / ks)
+        } else {
+            R::ZERO
+        };
+        contact + self.bond.energy(&self.bond.section(k.ri, k.rj), &h.bond)
+    }
+
+    fn bond_status(h: &Self::History) -> BondStatus {
+        h.bond.status
+    }
+
+    fn install_bond(&self, _k: &Kinematics<R>, h: &mut Self::History, u: R) -> bool {
+        let mut b = self.bond.install();
+        if !self.effect.install(&mut b, u) {
+            return false;
+        }
+        h.bond = b;
+        true
+    }
+}

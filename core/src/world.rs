@@ -1,0 +1,595 @@
+//! One time step, as a pipeline: neighbours -> contacts -> law -> walls -> integration.
+//!
+//! The step is deterministic by construction: every contact's force is computed independently
+//! and stored in the contact, then each disk gathers its contacts' forces in a fixed order (the
+//! adjacency built at the last rebuild). No float is ever accumulated by two threads, so the
+//! rayon path (feature `std`) gives the same bits as the serial one.
+
+use crate::body::{branch, Disk, Wall};
+use crate::contacts::{merge_disk, push, zero, Contact, WallContact};
+use crate::grid::Grid;
+use crate::integrate::{advance, body_critical_dt, DEFAULT_LOCAL_DAMPING};
+use crate::law::{ContactLaw, Interaction, Kinematics};
+use crate::real::{Real, Vector, V2};
+use crate::storage::{Buffer, CapacityError, Storage};
+
+/// Most walls a world can hold (walls are few: a box, platens, a servo frame).
+pub const MAX_WALLS: usize = 16;
+/// Most neighbour candidates of one disk within `r_i + r_j + skin`.
+pub const MAX_NEIGHBOURS: usize = 48;
+
+/// Run settings that do not change during a step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct WorldConfig<R: Real> {
+    /// Time step, s.
+    pub dt: R,
+    /// Local damping coefficient (PFC default 0.7; 0 for undamped dynamics).
+    pub damping: R,
+    /// Verlet skin: pairs closer than `ri + rj + skin` are tracked, m.
+    pub skin: R,
+}
+
+impl<R: Real> WorldConfig<R> {
+    /// A configuration with PFC's default damping.
+    pub fn new(dt: R, skin: R) -> Self {
+        WorldConfig { dt, damping: R::of(DEFAULT_LOCAL_DAMPING), skin }
+    }
+}
+
+/// Force and torque gathered on one disk from walls during a step.
+#[derive(Debug, Clone, Copy, Default)]
+struct Load<R: Real> {
+    force: V2<R>,
+    torque: R,
+}
+
+/// Everything the kernel moves: disks, walls and their contacts, over storage `S`, with law `L`.
+pub struct World<R: Real, L: ContactLaw<R>, S: Storage> {
+    /// Run settings.
+    pub config: WorldConfig<R>,
+    /// The contact law (fixed for the run).
+    pub law: L,
+    disks: S::Particles<Disk<R>>,
+    loads: S::Particles<Load<R>>,
+    refpos: S::Particles<V2<R>>,
+    adj_start: S::Particles<u32>,
+    grid: Grid<R, S>,
+    contacts: S::Contacts<Contact<R, L::History>>,
+    spare: S::Contacts<Contact<R, L::History>>,
+    adj: S::Contacts<[u32; 2]>,
+    wall_contacts: S::Contacts<WallContact<R>>,
+    wall_spare: S::Contacts<WallContact<R>>,
+    walls: heapless::Vec<Wall<R>, MAX_WALLS>,
+    needs_rebuild: bool,
+    steps: u64,
+    rebuilds: u64,
+    time: f64,
+    /// Use rayon for the contact and integration passes (same bits as serial).
+    #[cfg(feature = "std")]
+    pub parallel: bool,
+}
+
+/// `1 / inv_mass_sum`, or 0 between bodies that are both held fixed (so no dashpot turns
+/// infinity times zero into NaN).
+#[inline(always)]
+fn reduced_mass<R: Real>(inv_mass_sum: R) -> R {
+    if inv_mass_sum > R::ZERO {
+        R::ONE / inv_mass_sum
+    } else {
+        R::ZERO
+    }
+}
+
+/// Relative kinematics of disks `a` (as `i`) and `b` (as `j`) at centre distance `d` along `l`.
+#[inline(always)]
+fn kinematics<R: Real>(a: &Disk<R>, b: &Disk<R>, l: V2<R>, d: R) -> Kinematics<R> {
+    let n = l / d;
+    let t = n.perp();
+    let dv = b.vel - a.vel;
+    Kinematics {
+        n,
+        gap: d - a.radius - b.radius,
+        ri: a.radius,
+        rj: b.radius,
+        vn: dv.dot(n),
+        vs: dv.dot(t) - (a.spin * a.radius + b.spin * b.radius),
+        dspin: b.spin - a.spin,
+        m_eff: reduced_mass(a.inv_mass + b.inv_mass),
+    }
+}
+
+/// Kinematics of disk `a` against wall `w`, or `None` when the disk is behind it.
+#[inline(always)]
+fn wall_kinematics<R: Real>(a: &Disk<R>, w: &Wall<R>) -> Option<Kinematics<R>> {
+    let p = a.pos + a.pos_lo;
+    let (q, side) = w.closest(p);
+    let l = q - p;
+    let d2 = l.length_squared();
+    if side <= R::ZERO || d2 <= R::ZERO {
+        return None;
+    }
+    let d = d2.sqrt();
+    let n = l / d;
+    let t = n.perp();
+    let dv = w.vel - a.vel;
+    Some(Kinematics {
+        n,
+        gap: d - a.radius,
+        ri: a.radius,
+        rj: R::ZERO,
+        vn: dv.dot(n),
+        vs: dv.dot(t) - a.spin * a.radius,
+        dspin: -a.spin,
+        m_eff: reduced_mass(a.inv_mass),
+    })
+}
+
+/// Stage work of one disk-disk contact for one step.
+#[inline(always)]
+fn contact_kernel<R: Real, L: ContactLaw<R>>(law: &L, disks: &[Disk<R>], c: &mut Contact<R, L::History>, dt: R) {
+    let a = &disks[c.i as usize];
+    let b = &disks[c.j as usize];
+    let l = branch(a, b);
+    let d2 = l.length_squared();
+    let rs = a.radius + b.radius;
+    if d2 >= rs * rs && !L::cohesive(&c.hist) {
+        L::separated(&mut c.hist);
+        c.out = zero();
+        return;
+    }
+    let k = kinematics(a, b, l, d2.sqrt());
+    c.out = law.interact(&k, &mut c.hist, dt);
+}
+
+/// Gathers disk `i`'s forces in adjacency order and integrates it; returns its squared
+/// displacement since the last rebuild.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn disk_kernel<R: Real, H>(
+    d: &mut Disk<R>,
+    load: &mut Load<R>,
+    refpos: V2<R>,
+    adj: &[u32],
+    contacts: &[Contact<R, H>],
+    alpha: R,
+    dt: R,
+) -> R {
+    let mut f = load.force + d.applied;
+    let mut m = load.torque;
+    for &e in adj {
+        let o: &Interaction<R> = &contacts[(e >> 1) as usize].out;
+        if e & 1 == 0 {
+            f += o.force;
+            m += o.torque_i;
+        } else {
+            f -= o.force;
+            m += o.torque_j;
+        }
+    }
+    *load = Load::default();
+    advance(d, f, m, alpha, dt);
+    (d.pos - refpos).length_squared()
+}
+
+impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
+    /// An empty world able to hold `max_disks` disks and `max_contacts` contacts.
+    pub fn new(config: WorldConfig<R>, law: L, max_disks: usize, max_contacts: usize) -> Result<Self, CapacityError> {
+        Ok(World {
+            config,
+            law,
+            disks: S::particles(max_disks)?,
+            loads: S::particles(max_disks)?,
+            refpos: S::particles(max_disks)?,
+            adj_start: S::particles(max_disks)?,
+            grid: Grid::new(max_disks)?,
+            contacts: S::contacts(max_contacts)?,
+            spare: S::contacts(max_contacts)?,
+            adj: S::contacts(max_contacts)?,
+            wall_contacts: S::contacts(max_contacts)?,
+            wall_spare: S::contacts(max_contacts)?,
+            walls: heapless::Vec::new(),
+            needs_rebuild: true,
+            steps: 0,
+            rebuilds: 0,
+            time: 0.0,
+            #[cfg(feature = "std")]
+            parallel: false,
+        })
+    }
+
+    /// Adds a disk; returns its index.
+    pub fn add_disk(&mut self, d: Disk<R>) -> Result<usize, CapacityError> {
+        push(&mut self.disks, d, "disks")?;
+        push(&mut self.loads, Load::default(), "disks")?;
+        push(&mut self.refpos, d.pos, "disks")?;
+        self.needs_rebuild = true;
+        Ok(self.disks.len() - 1)
+    }
+
+    /// Adds a wall; returns its index.
+    pub fn add_wall(&mut self, w: Wall<R>) -> Result<usize, CapacityError> {
+        self.walls.push(w).map_err(|_| CapacityError { what: "walls", capacity: MAX_WALLS, needed: MAX_WALLS + 1 })?;
+        self.needs_rebuild = true;
+        Ok(self.walls.len() - 1)
+    }
+
+    /// The disks.
+    #[inline]
+    pub fn disks(&self) -> &[Disk<R>] {
+        &self.disks
+    }
+
+    /// The disks, for changes between steps (radii, velocities, applied forces). Marks the
+    /// neighbour lists stale, since positions or radii may change.
+    #[inline]
+    pub fn disks_mut(&mut self) -> &mut [Disk<R>] {
+        self.needs_rebuild = true;
+        &mut self.disks
+    }
+
+    /// Applied (external) force of disk `i`, N; does not invalidate neighbour lists.
+    #[inline]
+    pub fn set_applied(&mut self, i: usize, f: V2<R>) {
+        self.disks[i].applied = f;
+    }
+
+    /// The walls.
+    #[inline]
+    pub fn walls(&self) -> &[Wall<R>] {
+        &self.walls
+    }
+
+    /// The walls, for servo control between steps (velocities; positions via
+    /// [`Wall::translate`], which the rebuild criterion tracks).
+    #[inline]
+    pub fn walls_mut(&mut self) -> &mut [Wall<R>] {
+        &mut self.walls
+    }
+
+    /// Disk-disk contacts (all tracked pairs, touching or not).
+    #[inline]
+    pub fn contacts(&self) -> &[Contact<R, L::History>] {
+        &self.contacts
+    }
+
+    /// Disk-disk contacts, for changing histories (bond installation by the caller).
+    #[inline]
+    pub fn contacts_mut(&mut self) -> &mut [Contact<R, L::History>] {
+        &mut self.contacts
+    }
+
+    /// Disk-wall contacts.
+    #[inline]
+    pub fn wall_contacts(&self) -> &[WallContact<R>] {
+        &self.wall_contacts
+    }
+
+    /// Steps taken.
+    #[inline]
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Neighbour rebuilds done.
+    #[inline]
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// Simulated time, s.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Restores counters (for resuming from a checkpoint).
+    pub fn set_clock(&mut self, steps: u64, time: f64) {
+        self.steps = steps;
+        self.time = time;
+    }
+
+    /// Rebuilds the grid, the contact list (keeping histories) and the adjacency.
+    pub fn rebuild(&mut self) -> Result<(), CapacityError> {
+        let n = self.disks.len();
+        let skin = self.config.skin;
+        let rmax = self.disks.iter().fold(R::ZERO, |m, d| m.max(d.radius));
+        self.grid.build(&self.disks, R::TWO * rmax + skin)?;
+        self.spare.clear();
+        let mut p = 0;
+        for i in 0..n {
+            let mut cands: heapless::Vec<u32, MAX_NEIGHBOURS> = heapless::Vec::new();
+            let a = &self.disks[i];
+            let mut overflow = false;
+            self.grid.for_each_near(i, |j| {
+                if j <= i {
+                    return;
+                }
+                let b = &self.disks[j];
+                let cut = a.radius + b.radius + skin;
+                if branch(a, b).length_squared() < cut * cut && cands.push(j as u32).is_err() {
+                    overflow = true;
+                }
+            });
+            if overflow {
+                return Err(CapacityError { what: "neighbours of one disk", capacity: MAX_NEIGHBOURS, needed: MAX_NEIGHBOURS + 1 });
+            }
+            cands.sort_unstable();
+            let start = p;
+            while p < self.contacts.len() && self.contacts[p].i as usize == i {
+                p += 1;
+            }
+            merge_disk::<R, L, _>(i as u32, &self.contacts[start..p], &cands, &mut self.spare)?;
+        }
+        core::mem::swap(&mut self.contacts, &mut self.spare);
+        self.build_adjacency()?;
+        self.rebuild_walls()?;
+        for (r, d) in self.refpos.iter_mut().zip(self.disks.iter()) {
+            *r = d.pos;
+        }
+        for w in self.walls.iter_mut() {
+            w.moved = V2::<R>::ZERO;
+        }
+        self.needs_rebuild = false;
+        self.rebuilds += 1;
+        Ok(())
+    }
+
+    fn build_adjacency(&mut self) -> Result<(), CapacityError> {
+        let n = self.disks.len();
+        let nc = self.contacts.len();
+        self.adj_start.resize(n, 0)?;
+        self.adj.resize(nc, [0, 0]).map_err(|e| CapacityError { what: "adjacency", ..e })?;
+        for s in self.adj_start.iter_mut() {
+            *s = 0;
+        }
+        for c in self.contacts.iter() {
+            self.adj_start[c.i as usize] += 1;
+            self.adj_start[c.j as usize] += 1;
+        }
+        let mut acc = 0;
+        for s in self.adj_start.iter_mut() {
+            acc += *s;
+            *s = acc;
+        }
+        let flat = self.adj.as_flattened_mut();
+        // Filling backwards turns ends into starts and keeps each disk's contacts ascending.
+        for k in (0..nc).rev() {
+            let c = &self.contacts[k];
+            for (who, side) in [(c.j, 1u32), (c.i, 0u32)] {
+                let s = &mut self.adj_start[who as usize];
+                *s -= 1;
+                flat[*s as usize] = ((k as u32) << 1) | side;
+            }
+        }
+        Ok(())
+    }
+
+    fn rebuild_walls(&mut self) -> Result<(), CapacityError> {
+        let skin = self.config.skin;
+        self.wall_spare.clear();
+        let mut p = 0;
+        for (wi, w) in self.walls.iter().enumerate() {
+            for (i, d) in self.disks.iter().enumerate() {
+                let pos = d.pos + d.pos_lo;
+                let (q, side) = w.closest(pos);
+                let cut = d.radius + skin;
+                if side <= R::ZERO || (q - pos).length_squared() >= cut * cut {
+                    continue;
+                }
+                let key = (wi as u32, i as u32);
+                while p < self.wall_contacts.len() && (self.wall_contacts[p].wall, self.wall_contacts[p].i) < key {
+                    p += 1;
+                }
+                let fs = match self.wall_contacts.get(p) {
+                    Some(o) if (o.wall, o.i) == key => o.fs,
+                    _ => R::ZERO,
+                };
+                push(
+                    &mut self.wall_spare,
+                    WallContact { wall: key.0, i: key.1, fs, force: V2::<R>::ZERO },
+                    "wall contacts",
+                )?;
+            }
+        }
+        core::mem::swap(&mut self.wall_contacts, &mut self.wall_spare);
+        Ok(())
+    }
+
+    /// Advances the world by one time step.
+    pub fn step(&mut self) -> Result<(), CapacityError> {
+        if self.needs_rebuild {
+            self.rebuild()?;
+        }
+        let dt = self.config.dt;
+        self.contact_pass();
+        self.wall_pass();
+        let max_d2 = self.disk_pass();
+        let mut max_w2 = R::ZERO;
+        for w in self.walls.iter_mut() {
+            w.translate(w.vel * dt);
+            max_w2 = max_w2.max(w.moved.length_squared());
+        }
+        let half = R::HALF * self.config.skin;
+        if max_d2 > half * half || max_w2 > half * half {
+            self.needs_rebuild = true;
+        }
+        self.steps += 1;
+        self.time += dt.f64();
+        Ok(())
+    }
+
+    fn contact_pass(&mut self) {
+        let (law, disks, dt) = (&self.law, &self.disks[..], self.config.dt);
+        #[cfg(feature = "std")]
+        if self.parallel {
+            use rayon::prelude::*;
+            self.contacts.par_chunks_mut(1024).for_each(|chunk| {
+                for c in chunk {
+                    contact_kernel(law, disks, c, dt);
+                }
+            });
+            return;
+        }
+        for c in self.contacts.iter_mut() {
+            contact_kernel(law, disks, c, dt);
+        }
+    }
+
+    fn wall_pass(&mut self) {
+        for w in self.walls.iter_mut() {
+            w.force = V2::<R>::ZERO;
+        }
+        let dt = self.config.dt;
+        for wc in self.wall_contacts.iter_mut() {
+            let d = &self.disks[wc.i as usize];
+            let w = &self.walls[wc.wall as usize];
+            let out = match wall_kinematics(d, w) {
+                Some(k) if k.gap < R::ZERO => self.law.wall(&w.params, &k, &mut wc.fs, dt),
+                _ => {
+                    wc.fs = R::ZERO;
+                    zero()
+                }
+            };
+            wc.force = out.force;
+            let l = &mut self.loads[wc.i as usize];
+            l.force += out.force;
+            l.torque += out.torque_i;
+            self.walls[wc.wall as usize].force -= out.force;
+        }
+    }
+
+    fn disk_pass(&mut self) -> R {
+        let (alpha, dt) = (self.config.damping, self.config.dt);
+        let n = self.disks.len();
+        let total = self.adj.len() * 2;
+        let adj_start = &self.adj_start[..];
+        let flat = self.adj.as_flattened();
+        let contacts = &self.contacts[..];
+        let refpos = &self.refpos[..];
+        let range = move |i: usize| {
+            let s = adj_start[i] as usize;
+            let e = if i + 1 < n { adj_start[i + 1] as usize } else { total };
+            &flat[s..e]
+        };
+        #[cfg(feature = "std")]
+        if self.parallel {
+            use rayon::prelude::*;
+            const CHUNK: usize = 512;
+            return self
+                .disks
+                .par_chunks_mut(CHUNK)
+                .zip(self.loads.par_chunks_mut(CHUNK))
+                .enumerate()
+                .map(|(ci, (ds, ls))| {
+                    let mut m = R::ZERO;
+                    for (k, (d, l)) in ds.iter_mut().zip(ls.iter_mut()).enumerate() {
+                        let i = ci * CHUNK + k;
+                        m = m.max(disk_kernel(d, l, refpos[i], range(i), contacts, alpha, dt));
+                    }
+                    m
+                })
+                .reduce(|| R::ZERO, |a, b| a.max(b));
+        }
+        let mut m = R::ZERO;
+        for (i, (d, l)) in self.disks.iter_mut().zip(self.loads.iter_mut()).enumerate() {
+            m = m.max(disk_kernel(d, l, refpos[i], range(i), contacts, alpha, dt));
+        }
+        m
+    }
+
+    /// The critical time step `min over disks of min(sqrt(m/k_tran), sqrt(I/k_rot))` from the
+    /// current contacts (touching pairs, intact bonds and walls), before any safety factor.
+    /// `None` when no disk has a stiffness yet.
+    pub fn critical_dt(&mut self) -> Result<Option<R>, CapacityError> {
+        if self.needs_rebuild {
+            self.rebuild()?;
+        }
+        for l in self.loads.iter_mut() {
+            *l = Load::default();
+        }
+        for c in self.contacts.iter() {
+            let (a, b) = (&self.disks[c.i as usize], &self.disks[c.j as usize]);
+            let l = branch(a, b);
+            let d = l.length_squared().sqrt();
+            if d <= R::ZERO {
+                continue;
+            }
+            let k = kinematics(a, b, l, d);
+            if k.gap >= R::ZERO && !L::cohesive(&c.hist) {
+                continue;
+            }
+            let s = self.law.stiffness(&k, &c.hist);
+            let li = &mut self.loads[c.i as usize];
+            li.force += V2::<R>::new(s.translational, R::ZERO);
+            li.torque += s.rotational_i;
+            let lj = &mut self.loads[c.j as usize];
+            lj.force += V2::<R>::new(s.translational, R::ZERO);
+            lj.torque += s.rotational_j;
+        }
+        for wc in self.wall_contacts.iter() {
+            let (d, w) = (&self.disks[wc.i as usize], &self.walls[wc.wall as usize]);
+            if let Some(k) = wall_kinematics(d, w) {
+                if k.gap < R::ZERO {
+                    let l = &mut self.loads[wc.i as usize];
+                    l.force += V2::<R>::new(w.params.kn + w.params.ks, R::ZERO);
+                    l.torque += w.params.ks * d.radius * d.radius;
+                }
+            }
+        }
+        let mut dt: Option<R> = None;
+        for (d, l) in self.disks.iter().zip(self.loads.iter_mut()) {
+            let b = body_critical_dt(d, l.force.x(), l.torque);
+            if b < R::MAX {
+                dt = Some(dt.map_or(b, |x: R| x.min(b)));
+            }
+            *l = Load::default();
+        }
+        Ok(dt)
+    }
+
+    /// Relative kinematics of contact `c` now (for measurements and bond installation).
+    pub fn contact_kinematics(&self, c: &Contact<R, L::History>) -> Option<Kinematics<R>> {
+        let (a, b) = (&self.disks[c.i as usize], &self.disks[c.j as usize]);
+        let l = branch(a, b);
+        let d = l.length_squared().sqrt();
+        if d <= R::ZERO {
+            return None;
+        }
+        Some(kinematics(a, b, l, d))
+    }
+
+    /// Installs bonds on every tracked pair whose gap is at most `gap_tol` (m). `seed` feeds
+    /// the per-pair random number a law may use; it depends only on the pair, not the order.
+    /// Returns the number of bonds made.
+    pub fn install_bonds(&mut self, gap_tol: R, seed: u64) -> Result<usize, CapacityError> {
+        if self.needs_rebuild {
+            self.rebuild()?;
+        }
+        let mut made = 0;
+        for idx in 0..self.contacts.len() {
+            let c = self.contacts[idx];
+            let Some(k) = self.contact_kinematics(&c) else { continue };
+            if k.gap > gap_tol {
+                continue;
+            }
+            let u = R::of(pair_uniform(seed, c.i, c.j));
+            let mut h = c.hist;
+            if self.law.install_bond(&k, &mut h, u) {
+                made += 1;
+            }
+            self.contacts[idx].hist = h;
+        }
+        Ok(made)
+    }
+}
+
+/// A uniform number in [0, 1) from a seed and a pair of indices (SplitMix64), so a random
+/// choice per bond does not depend on the order bonds are visited.
+pub fn pair_uniform(seed: u64, i: u32, j: u32) -> f64 {
+    let mut z = seed ^ ((i as u64) << 32 | j as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}

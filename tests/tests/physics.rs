@@ -1,0 +1,320 @@
+//! Physics of the kernel against closed forms (validation.md, section 1) and conservation laws.
+
+use dem_core::measure;
+use dem_core::prelude::*;
+use dem_tests::*;
+
+/// Two equal disks, radius `r`, approaching at relative speed `v` along x, touching at t = 0.
+fn head_on<R: Real, L: ContactLaw<R>>(law: L, r: f64, v: f64, dt: f64) -> TestWorld<R, L> {
+    let mut cfg = WorldConfig::new(R::of(dt), R::of(0.2 * r));
+    cfg.damping = R::ZERO;
+    let mut w = TestWorld::new(cfg, law, 2, 4).unwrap();
+    let mut a = Disk::new(point::<R>(0.0, 0.0), R::of(r), R::of(RHO));
+    let mut b = Disk::new(point::<R>(2.0 * r, 0.0), R::of(r), R::of(RHO));
+    a.vel = point::<R>(0.5 * v, 0.0);
+    b.vel = point::<R>(-0.5 * v, 0.0);
+    w.add_disk(a).unwrap();
+    w.add_disk(b).unwrap();
+    w
+}
+
+/// Runs a head-on impact to separation: (contact time, peak overlap, rebound relative speed).
+fn impact<R: Real, L: ContactLaw<R>>(w: &mut TestWorld<R, L>) -> (f64, f64, f64) {
+    let (mut steps_in_contact, mut peak) = (0u64, 0.0f64);
+    for _ in 0..1_000_000 {
+        w.step().unwrap();
+        let d = w.disks();
+        let overlap = 2.0 * d[0].radius.f64() - (d[1].position_f64().0 - d[0].position_f64().0);
+        if overlap > 0.0 {
+            steps_in_contact += 1;
+            peak = peak.max(overlap);
+        } else if steps_in_contact > 0 {
+            break;
+        }
+    }
+    let d = w.disks();
+    let rebound = d[1].vel.x().f64() - d[0].vel.x().f64();
+    (steps_in_contact as f64 * w.config.dt.f64(), peak, rebound)
+}
+
+#[test]
+fn head_on_impact_matches_linear_spring_closed_form() {
+    let (r, v, emod) = (1e-3, 0.1, 1e8);
+    let law = BondedParticleLaw::new(linear::<f64>(emod, 0.0), bond::<f64>(1e8, 1e6, 1e6, 30.0), ());
+    let m = RHO * std::f64::consts::PI * r * r;
+    let m_eff = m / 2.0;
+    // kn = 2 min(r) t emod / (r1 + r2) = emod for equal disks at unit thickness.
+    let kn = emod;
+    let tc = std::f64::consts::PI * (m_eff / kn).sqrt();
+    let mut w = head_on::<f64, _>(law, r, v, tc / 2000.0);
+    let (t, peak, rebound) = impact(&mut w);
+    let peak_expected = v * (m_eff / kn).sqrt();
+    assert!((t / tc - 1.0).abs() < 0.01, "contact time {t} vs {tc}");
+    assert!((peak / peak_expected - 1.0).abs() < 0.01, "peak overlap {peak} vs {peak_expected}");
+    assert!((rebound / v - 1.0).abs() < 0.01, "rebound speed {rebound} vs {v}");
+}
+
+#[test]
+fn spring_dashpot_restitution_matches_closed_form() {
+    let (r, v, kn) = (1e-3, 0.1, 1e8);
+    let m_eff = RHO * std::f64::consts::PI * r * r / 2.0;
+    let zeta: f64 = 0.2;
+    let gamma_n = 2.0 * zeta * (kn / m_eff).sqrt();
+    let law = HookeContact { kn, kt: kn / 1.5, gamma_n, mu: 0.5 };
+    let tc = std::f64::consts::PI * (m_eff / kn).sqrt();
+    let mut w = head_on::<f64, _>(law, r, v, tc / 4000.0);
+    let (_, _, rebound) = impact(&mut w);
+    let e = (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
+    assert!((rebound / v / e - 1.0).abs() < 0.01, "restitution {} vs {e}", rebound / v);
+}
+
+/// Total energy at step n: elastic at x_n (bond forces are brought up to x_n during step n)
+/// plus kinetic energy at the mid-step average of v(n - 1/2) and v(n + 1/2).
+fn energy_drift<R: Real>(steps: usize) -> f64 {
+    let mut w = bonded_cluster::<R>(6, 6, 1e-3, 2e-5, 0.01, 3);
+    let mut e0 = None;
+    let mut worst = 0.0f64;
+    for s in 0..steps {
+        let before: Vec<(f64, f64, f64)> =
+            w.disks().iter().map(|d| (d.vel.x().f64(), d.vel.y().f64(), d.spin.f64())).collect();
+        w.step().unwrap();
+        if s % 100 != 0 {
+            continue;
+        }
+        let elastic = measure::energy(&w).contacts;
+        let kinetic: f64 = w
+            .disks()
+            .iter()
+            .zip(&before)
+            .map(|(d, b)| {
+                let (vx, vy, om) = ((d.vel.x().f64() + b.0) / 2.0, (d.vel.y().f64() + b.1) / 2.0, (d.spin.f64() + b.2) / 2.0);
+                0.5 * d.mass().f64() * (vx * vx + vy * vy) + 0.5 * d.inertia().f64() * om * om
+            })
+            .sum();
+        let e = elastic + kinetic;
+        let e0 = *e0.get_or_insert(e);
+        worst = worst.max((e - e0).abs() / e0);
+    }
+    worst
+}
+
+#[test]
+fn undamped_bonded_assembly_conserves_energy_f64() {
+    let drift = energy_drift::<f64>(100_000);
+    eprintln!("energy drift over 100000 steps, f64: {drift:.3e}");
+    assert!(drift < 1e-3, "relative energy drift {drift}");
+}
+
+#[test]
+fn undamped_bonded_assembly_conserves_energy_f32() {
+    let drift = energy_drift::<f32>(100_000);
+    eprintln!("energy drift over 100000 steps, f32: {drift:.3e}");
+    // f32 carries ~7 digits; the bound is what a 24-bit mantissa allows over 1e5 increments.
+    assert!(drift < 2e-2, "relative energy drift {drift}");
+}
+
+#[test]
+fn linear_momentum_is_conserved_to_rounding() {
+    let mut w = bonded_cluster::<f64>(8, 8, 1e-3, 2e-5, 0.01, 11);
+    let scale: f64 = w.disks().iter().map(|d| d.mass() * (d.vel.x.abs() + d.vel.y.abs())).sum();
+    let p0 = measure::momentum(&w);
+    for _ in 0..20_000 {
+        w.step().unwrap();
+    }
+    let p = measure::momentum(&w);
+    let err = ((p.0 - p0.0).abs() + (p.1 - p0.1).abs()) / scale;
+    assert!(err < 1e-12, "momentum changed by {err} of its scale");
+}
+
+/// A bonded pair; disk 1 is driven at `vel` with mass and rotation held fixed, disk 0 fixed.
+fn driven_pair(vel: (f64, f64), pre: Option<f64>) -> (TestWorld<f64, BondedParticleLaw<f64>>, f64) {
+    let r = 1e-3;
+    let (ten, coh, fa) = (2e6, 3e6, 30.0);
+    let law = BondedParticleLaw::new(linear::<f64>(1e8, 0.5), bond::<f64>(1e8, ten, coh, fa), ());
+    let mut cfg = WorldConfig::new(1e-7, 2e-4);
+    cfg.damping = 0.0;
+    let mut w = TestWorld::new(cfg, law, 2, 4).unwrap();
+    for x in [0.0, 2.0 * r] {
+        let mut d = Disk::new(point::<f64>(x, 0.0), r, RHO);
+        d.inv_mass = 0.0;
+        d.inv_inertia = 0.0;
+        w.add_disk(d).unwrap();
+    }
+    assert_eq!(w.install_bonds(1e-9, 1).unwrap(), 1);
+    let area = 2.0 * r * THICKNESS;
+    if let Some(compress) = pre {
+        // Load the bond in compression first: move disk 1 towards disk 0.
+        w.disks_mut()[1].vel = point::<f64>(-1e-3, 0.0);
+        while w.contacts()[0].hist.bond.fn_ < compress * area {
+            w.step().unwrap();
+        }
+    }
+    w.disks_mut()[1].vel = point::<f64>(vel.0, vel.1);
+    (w, area)
+}
+
+/// Steps until the bond breaks; returns the status and the bond forces just before.
+fn until_break(w: &mut TestWorld<f64, BondedParticleLaw<f64>>) -> (BondStatus, Bond<f64>) {
+    let mut last = w.contacts()[0].hist.bond;
+    for _ in 0..10_000_000 {
+        w.step().unwrap();
+        let b = w.contacts()[0].hist.bond;
+        if b.status != BondStatus::Intact {
+            return (b.status, last);
+        }
+        last = b;
+    }
+    panic!("the bond never broke");
+}
+
+#[test]
+fn bonded_pair_breaks_in_tension_at_pb_ten_times_area() {
+    let (mut w, area) = driven_pair((1e-3, 0.0), None);
+    let (status, last) = until_break(&mut w);
+    assert_eq!(status, BondStatus::BrokenTension);
+    let strength = w.law.bond.pb_ten * area;
+    let f = -last.fn_;
+    assert!((f / strength - 1.0).abs() < 0.01, "tensile force at break {f} vs {strength}");
+}
+
+#[test]
+fn bonded_pair_breaks_in_shear_at_the_coulomb_limit() {
+    let (mut w, area) = driven_pair((0.0, 1e-3), None);
+    let (status, last) = until_break(&mut w);
+    assert_eq!(status, BondStatus::BrokenShear);
+    // Shearing a pair of fixed disks also stretches the bond a little (the normal turns), so
+    // the Coulomb limit is taken at the normal stress the bond carried when it broke.
+    assert_shear_break_at_coulomb_limit(&w.law.bond, &last, area);
+    assert!(last.fn_.abs() / area < 0.05 * w.law.bond.pb_coh, "nearly pure shear");
+}
+
+fn assert_shear_break_at_coulomb_limit(b: &ParallelBond<f64>, last: &Bond<f64>, area: f64) {
+    let strength = (b.pb_coh + last.fn_ / area * b.pb_fa.to_radians().tan()) * area;
+    assert!((last.fs.abs() / strength - 1.0).abs() < 0.01, "shear force at break {} vs {strength}", last.fs);
+}
+
+#[test]
+fn compression_raises_the_bond_shear_strength_by_tan_pb_fa() {
+    let sigma = 4e6;
+    let (mut w, area) = driven_pair((0.0, 1e-3), Some(sigma));
+    let (status, last) = until_break(&mut w);
+    assert_eq!(status, BondStatus::BrokenShear);
+    assert!(last.fn_ / area > 0.5 * sigma, "bond still compressed: {} Pa", last.fn_ / area);
+    assert_shear_break_at_coulomb_limit(&w.law.bond, &last, area);
+    // and the compression made it stronger than its cohesion alone
+    assert!(last.fs.abs() > 1.2 * w.law.bond.pb_coh * area);
+}
+
+#[test]
+fn disk_slides_on_a_wall_at_fric_times_normal_force() {
+    let (r, fric, n) = (1e-3, 0.4, 10.0);
+    let law = BondedParticleLaw::new(linear::<f64>(1e8, fric), bond::<f64>(1e8, 1e6, 1e6, 30.0), ());
+    let mut w = TestWorld::new(WorldConfig::new(2e-8, 2e-4), law, 1, 4).unwrap();
+    let params = WallContactParams { kn: 2e8, ks: 2e8 / 1.5, fric };
+    w.add_wall(Wall::new(point::<f64>(-1.0, 0.0), point::<f64>(1.0, 0.0), params)).unwrap();
+    let mut d = Disk::new(point::<f64>(0.0, r), r, RHO);
+    d.inv_inertia = 0.0; // no rolling: the disk can only stick or slide
+    w.add_disk(d).unwrap();
+    let (mut onset, mut max_ratio) = (None, 0.0f64);
+    let steps = 400_000;
+    for s in 0..steps {
+        // The push ramps from 0 to 2 fric N.
+        let push = 2.0 * fric * n * s as f64 / steps as f64;
+        w.set_applied(0, point::<f64>(push, -n));
+        w.step().unwrap();
+        let wc = w.wall_contacts()[0];
+        let normal = wc.force.y; // the wall pushes the disk up
+        if normal > 0.5 * n {
+            max_ratio = max_ratio.max(wc.force.x.abs() / (fric * normal));
+        }
+        // Slip begins when the shear force saturates; until then it balances the push.
+        if onset.is_none() && normal > 0.5 * n && wc.force.x.abs() >= (1.0 - 1e-9) * fric * normal {
+            onset = Some(push);
+        }
+    }
+    let onset = onset.expect("the disk never slid");
+    assert!(max_ratio <= 1.0 + 1e-9, "shear force exceeded fric N: ratio {max_ratio}");
+    assert!((max_ratio - 1.0).abs() < 0.01, "shear force reached {max_ratio} of fric N");
+    assert!((onset / (fric * n) - 1.0).abs() < 0.01, "sliding began at push {onset} vs fric N {}", fric * n);
+}
+
+#[test]
+fn bond_history_survives_neighbour_rebuilds() {
+    // A bonded pair translating together: every rebuild must keep the same bond and forces.
+    let mut w = bonded_cluster::<f64>(2, 1, 1e-3, 2e-5, 0.0, 1);
+    for d in w.disks_mut() {
+        d.vel = point::<f64>(5.0, 0.0);
+        d.inv_mass = 0.0; // prescribed motion, so the bond force is steady
+        d.inv_inertia = 0.0;
+    }
+    w.disks_mut()[1].vel = point::<f64>(5.0 + 1e-3, 0.0);
+    for _ in 0..200 {
+        w.step().unwrap();
+    }
+    let before = w.contacts()[0].hist.bond;
+    let rebuilds = w.rebuilds();
+    w.disks_mut()[1].vel = point::<f64>(5.0, 0.0);
+    for _ in 0..20_000 {
+        w.step().unwrap();
+    }
+    assert!(w.rebuilds() > rebuilds + 5, "the pair moved far enough to force rebuilds");
+    let after = w.contacts()[0].hist.bond;
+    assert_eq!(after.status, BondStatus::Intact);
+    assert!((after.fn_ - before.fn_).abs() <= 1e-6 * before.fn_.abs(), "bond force {} -> {}", before.fn_, after.fn_);
+}
+
+#[test]
+fn f32_and_f64_agree_on_a_short_bonded_run() {
+    // The same cluster in both precisions: velocities after 5000 steps agree to a few f32 ulps
+    // of the velocity scale (0.01 m/s), and positions to a small fraction of a radius.
+    let mut a = bonded_cluster::<f64>(6, 6, 1e-3, 2e-5, 0.01, 5);
+    let mut b = bonded_cluster::<f32>(6, 6, 1e-3, 2e-5, 0.01, 5);
+    b.config.dt = a.config.dt as f32;
+    for _ in 0..5000 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    let (mut dv, mut dx) = (0.0f64, 0.0f64);
+    for (p, q) in a.disks().iter().zip(b.disks()) {
+        dv = dv.max((p.vel.x - q.vel.x as f64).abs().max((p.vel.y - q.vel.y as f64).abs()));
+        let (pp, qq) = (p.position_f64(), q.position_f64());
+        dx = dx.max((pp.0 - qq.0).abs().max((pp.1 - qq.1).abs()));
+    }
+    eprintln!("f32 vs f64 after 5000 steps: max |dv| {dv:.3e} m/s, max |dx| {dx:.3e} m");
+    assert!(dv < 1e-5, "velocity difference {dv} m/s (scale 0.01 m/s)");
+    assert!(dx < 1e-9, "position difference {dx} m (radius 1e-3 m)");
+}
+
+#[test]
+fn full_storage_is_a_typed_error_not_a_panic() {
+    let law = BondedParticleLaw::new(linear::<f32>(1e8, 0.5), bond::<f32>(1e8, 1e6, 1e6, 30.0), ());
+    let mut w: World<f32, _, Fixed<4, 4>> = World::new(WorldConfig::new(1e-7, 1e-4), law, 4, 4).unwrap();
+    for i in 0..4 {
+        w.add_disk(Disk::new(point::<f32>(i as f64 * 1e-3, 0.0), 5e-4, 2650.0)).unwrap();
+    }
+    let err = w.add_disk(Disk::new(point::<f32>(1.0, 0.0), 5e-4, 2650.0)).unwrap_err();
+    assert_eq!((err.what, err.capacity), ("disks", 4));
+    // Four touching disks in a row and one contact slot too few: the rebuild reports it.
+    let mut w: World<f32, _, Fixed<4, 2>> = World::new(WorldConfig::new(1e-7, 1e-4), law, 4, 2).unwrap();
+    for i in 0..4 {
+        w.add_disk(Disk::new(point::<f32>(i as f64 * 1e-3, 0.0), 5e-4, 2650.0)).unwrap();
+    }
+    let err = w.step().unwrap_err();
+    assert_eq!((err.what, err.capacity), ("contacts", 2));
+}
+
+#[test]
+fn critical_time_step_of_a_pair_matches_sqrt_m_over_k() {
+    let r = 1e-3;
+    let law = BondedParticleLaw::new(linear::<f64>(1e8, 0.5), bond::<f64>(1e8, 1e6, 1e6, 30.0), ());
+    let mut w = TestWorld::new(WorldConfig::new(1e-7, 2e-4), law, 2, 4).unwrap();
+    w.add_disk(Disk::new(point::<f64>(0.0, 0.0), r, RHO)).unwrap();
+    w.add_disk(Disk::new(point::<f64>(2.0 * r - 1e-7, 0.0), r, RHO)).unwrap();
+    let dt = w.critical_dt().unwrap().unwrap();
+    let m = RHO * std::f64::consts::PI * r * r;
+    let kn = 1e8; // emod for equal disks
+    let ks = kn / 1.5;
+    let tran = (m / (kn + ks)).sqrt();
+    let rot = (0.5 * m * r * r / (ks * r * r)).sqrt();
+    assert!((dt / tran.min(rot) - 1.0).abs() < 1e-12, "dt {dt} vs {}", tran.min(rot));
+}
