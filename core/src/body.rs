@@ -13,6 +13,7 @@ pub const THICKNESS: f64 = 1.0;
 /// One disk.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct Disk<R: Real> {
     /// Centre (high part), m.
     pub pos: V2<R>,
@@ -100,6 +101,7 @@ impl<R: Real> Disk<R> {
 /// Normal and tangential stiffness and friction of one wall (PFC's ball-wall linear contact).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct WallContactParams<R: Real> {
     /// Normal stiffness, N/m.
     pub kn: R,
@@ -115,6 +117,7 @@ pub struct WallContactParams<R: Real> {
 /// segment's line is not in contact. That is what keeps a box's disks inside.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct Wall<R: Real> {
     /// First end, m.
     pub a: V2<R>,

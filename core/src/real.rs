@@ -7,9 +7,22 @@
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
+/// `serde::Serialize + DeserializeOwned` when the `serde` feature is on, nothing otherwise,
+/// so that parameter and state types can derive serde generically over the precision.
+#[cfg(feature = "serde")]
+pub trait MaybeSerde: serde::Serialize + serde::de::DeserializeOwned {}
+#[cfg(feature = "serde")]
+impl<T: serde::Serialize + serde::de::DeserializeOwned> MaybeSerde for T {}
+/// `serde::Serialize + DeserializeOwned` when the `serde` feature is on, nothing otherwise.
+#[cfg(not(feature = "serde"))]
+pub trait MaybeSerde {}
+#[cfg(not(feature = "serde"))]
+impl<T> MaybeSerde for T {}
+
 /// A 2D vector over a [`Real`]; implemented by `glam::Vec2` and `glam::DVec2`.
 pub trait Vector<R>:
     Copy
+    + MaybeSerde
     + Default
     + Debug
     + PartialEq
@@ -45,6 +58,7 @@ pub trait Vector<R>:
 /// A floating-point precision the kernel can run in.
 pub trait Real:
     Copy
+    + MaybeSerde
     + Default
     + Debug
     + PartialEq

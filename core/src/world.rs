@@ -21,6 +21,7 @@ pub const MAX_NEIGHBOURS: usize = 48;
 /// Run settings that do not change during a step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct WorldConfig<R: Real> {
     /// Time step, s.
     pub dt: R,

@@ -13,6 +13,7 @@ use crate::real::Real;
 /// Per-contact history of the bonded-particle law.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound(serialize = "S: serde::Serialize", deserialize = "S: serde::de::DeserializeOwned")))]
 pub struct BondedHistory<R: Real, S> {
     /// Shear force of the linear contact on `i` along `t`, N.
     pub fs: R,
@@ -25,6 +26,7 @@ pub struct BondedHistory<R: Real, S> {
 /// Linear contact and parallel bond, plus the effect `E` (`()` = baseline).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound(serialize = "E: serde::Serialize", deserialize = "E: serde::de::DeserializeOwned")))]
 pub struct BondedParticleLaw<R: Real, E = ()> {
     /// Stages 1 and 2.
     pub contact: LinearContact<R>,

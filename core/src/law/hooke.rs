@@ -13,6 +13,7 @@ use crate::real::Real;
 /// Parameters of the spring-dashpot law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct HookeContact<R: Real> {
     /// Normal stiffness, N/m.
     pub kn: R,

@@ -12,6 +12,7 @@ use crate::real::{Real, Vector};
 /// Parameters of the linear contact, in PFC's names.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct LinearContact<R: Real> {
     /// Effective modulus E*, Pa.
     pub emod: R,

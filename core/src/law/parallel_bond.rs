@@ -16,6 +16,7 @@ use crate::real::Real;
 /// Bond parameters, in PFC's names and SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct ParallelBond<R: Real> {
     /// Bond effective modulus, Pa.
     pub pb_emod: R,
@@ -34,6 +35,7 @@ pub struct ParallelBond<R: Real> {
 /// The cement of one contact: its state, its forces and its own strengths.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct Bond<R: Real> {
     /// Intact, broken (and how), or never bonded.
     pub status: BondStatus,
