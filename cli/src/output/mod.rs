@@ -1,0 +1,3 @@
+//! Output files: CSV curves, JSON summaries, SVG plots, VTK snapshots, all written atomically.
+
+pub mod atomic;
