@@ -1,6 +1,13 @@
 //! `dem-cli` as a library: the validated configuration, genesis, lab drivers and outputs, so
 //! that integration tests and benchmarks drive exactly what the binary drives.
 
+pub mod args;
 pub mod bench;
+pub mod cmd;
 pub mod error;
+pub mod genesis;
+pub mod lab;
+pub mod model;
 pub mod output;
+pub mod progress;
+pub mod specimen;

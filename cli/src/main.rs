@@ -6,7 +6,11 @@ use dem_cli::error::CliError;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "dem-cli", version, about = "2D bonded-particle DEM for weak rock: genesis, lab tests, comparison")]
+#[command(
+    name = "dem-cli",
+    version,
+    about = "2D bonded-particle DEM for weak rock: genesis, lab tests, comparison"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -14,6 +18,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Pack a specimen (Potyondy & Cundall genesis) and write it to a file.
+    Pack(dem_cli::cmd::pack::PackArgs),
+    /// Biaxial compression at a confining stress (the 2D triaxial test).
+    Triaxial(dem_cli::cmd::triaxial::TriaxialArgs),
+    /// Unconfined compression (UCS): the triaxial test at 0 MPa.
+    Uniaxial(dem_cli::cmd::triaxial::TestArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
     Bench(dem_cli::bench::BenchArgs),
 }
@@ -29,6 +39,9 @@ fn main() -> ExitCode {
     };
     let result: Result<(), CliError> = match cli.command {
         Command::Bench(a) => dem_cli::bench::run(a),
+        Command::Pack(a) => dem_cli::cmd::pack::run(&a),
+        Command::Triaxial(a) => dem_cli::cmd::triaxial::run("triaxial", a.confining, &a.test),
+        Command::Uniaxial(a) => dem_cli::cmd::triaxial::run("uniaxial", 0.0, &a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

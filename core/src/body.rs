@@ -136,7 +136,14 @@ pub struct Wall<R: Real> {
 impl<R: Real> Wall<R> {
     /// A wall from `a` to `b` (front side on the left), at rest.
     pub fn new(a: V2<R>, b: V2<R>, params: WallContactParams<R>) -> Self {
-        Wall { a, b, vel: V2::<R>::ZERO, params, force: V2::<R>::ZERO, moved: V2::<R>::ZERO }
+        Wall {
+            a,
+            b,
+            vel: V2::<R>::ZERO,
+            params,
+            force: V2::<R>::ZERO,
+            moved: V2::<R>::ZERO,
+        }
     }
 
     /// Unit normal pointing to the front side.

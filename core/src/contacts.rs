@@ -36,10 +36,18 @@ pub struct WallContact<R: Real> {
 
 /// Appends to a contact buffer, turning a full buffer into a typed error.
 #[inline]
-pub(crate) fn push<T: Copy, B: Buffer<T>>(b: &mut B, v: T, what: &'static str) -> Result<(), CapacityError> {
+pub(crate) fn push<T: Copy, B: Buffer<T>>(
+    b: &mut B,
+    v: T,
+    what: &'static str,
+) -> Result<(), CapacityError> {
     let cap = b.capacity();
     let len = b.len();
-    b.try_push(v).map_err(|_| CapacityError { what, capacity: cap, needed: len + 1 })
+    b.try_push(v).map_err(|_| CapacityError {
+        what,
+        capacity: cap,
+        needed: len + 1,
+    })
 }
 
 /// Merges the old entries of disk `i` (`old`, sorted by `j`) with its new candidates
@@ -75,7 +83,12 @@ pub(crate) fn merge_disk<R: Real, L: ContactLaw<R>, B: Buffer<Contact<R, L::Hist
             let j = cands[a];
             push(
                 out,
-                Contact { i, j, hist: L::History::default(), out: Interaction::default() },
+                Contact {
+                    i,
+                    j,
+                    hist: L::History::default(),
+                    out: Interaction::default(),
+                },
                 "contacts",
             )?;
             a += 1;
@@ -86,5 +99,9 @@ pub(crate) fn merge_disk<R: Real, L: ContactLaw<R>, B: Buffer<Contact<R, L::Hist
 /// Zero force and torque, for resetting.
 #[inline(always)]
 pub(crate) fn zero<R: Real>() -> Interaction<R> {
-    Interaction { force: V2::<R>::ZERO, torque_i: R::ZERO, torque_j: R::ZERO }
+    Interaction {
+        force: V2::<R>::ZERO,
+        torque_i: R::ZERO,
+        torque_j: R::ZERO,
+    }
 }

@@ -61,8 +61,8 @@ pub mod prelude {
     pub use crate::law::parallel_bond::{Bond, ParallelBond};
     pub use crate::law::{BondStatus, ContactLaw, Interaction, Kinematics};
     pub use crate::real::{v2, Real, Vector, V2};
-    pub use crate::storage::{Buffer, CapacityError, Fixed, Storage};
     #[cfg(feature = "std")]
     pub use crate::storage::Heap;
+    pub use crate::storage::{Buffer, CapacityError, Fixed, Storage};
     pub use crate::world::{World, WorldConfig};
 }

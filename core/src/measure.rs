@@ -45,7 +45,10 @@ pub fn kinetic_energy<R: Real, L: ContactLaw<R>, S: Storage>(w: &World<R, L, S>)
 
 /// Kinetic and elastic energy.
 pub fn energy<R: Real, L: ContactLaw<R>, S: Storage>(w: &World<R, L, S>) -> Energy {
-    let mut e = Energy { kinetic: kinetic_energy(w), ..Energy::default() };
+    let mut e = Energy {
+        kinetic: kinetic_energy(w),
+        ..Energy::default()
+    };
     for c in w.contacts() {
         if let Some(k) = w.contact_kinematics(c) {
             e.contacts += w.law.energy(&k, &c.hist).f64();
@@ -74,7 +77,11 @@ pub fn momentum<R: Real, L: ContactLaw<R>, S: Storage>(w: &World<R, L, S>) -> (f
 
 /// Mean stress `(sxx, syy, sxy)` over `area` (m^2), compression positive, Pa: the contact
 /// virial of the disk-disk forces of the last step, plus the kinetic term when `kinetic`.
-pub fn stress<R: Real, L: ContactLaw<R>, S: Storage>(w: &World<R, L, S>, area: f64, kinetic: bool) -> [f64; 3] {
+pub fn stress<R: Real, L: ContactLaw<R>, S: Storage>(
+    w: &World<R, L, S>,
+    area: f64,
+    kinetic: bool,
+) -> [f64; 3] {
     let (mut xx, mut yy, mut xy) = (0.0, 0.0, 0.0);
     let disks = w.disks();
     for c in w.contacts() {
@@ -115,6 +122,8 @@ pub fn bonds<R: Real, L: ContactLaw<R>, S: Storage>(w: &World<R, L, S>) -> BondT
 pub fn touching<R: Real, L: ContactLaw<R>, S: Storage>(w: &World<R, L, S>) -> usize {
     w.contacts()
         .iter()
-        .filter(|c| L::cohesive(&c.hist) || w.contact_kinematics(c).is_some_and(|k| k.gap < R::ZERO))
+        .filter(|c| {
+            L::cohesive(&c.hist) || w.contact_kinematics(c).is_some_and(|k| k.gap < R::ZERO)
+        })
         .count()
 }

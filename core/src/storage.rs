@@ -84,13 +84,21 @@ impl<const P: usize, const C: usize> Storage for Fixed<P, C> {
     type Contacts<T: Copy + Send + Sync> = heapless::Vec<T, C>;
     fn particles<T: Copy + Send + Sync>(cap: usize) -> Result<Self::Particles<T>, CapacityError> {
         if cap > P {
-            return Err(CapacityError { what: "particles", capacity: P, needed: cap });
+            return Err(CapacityError {
+                what: "particles",
+                capacity: P,
+                needed: cap,
+            });
         }
         Ok(heapless::Vec::new())
     }
     fn contacts<T: Copy + Send + Sync>(cap: usize) -> Result<Self::Contacts<T>, CapacityError> {
         if cap > C {
-            return Err(CapacityError { what: "contacts", capacity: C, needed: cap });
+            return Err(CapacityError {
+                what: "contacts",
+                capacity: C,
+                needed: cap,
+            });
         }
         Ok(heapless::Vec::new())
     }
@@ -142,7 +150,11 @@ mod heap {
         }
         fn resize(&mut self, len: usize, fill: T) -> Result<(), CapacityError> {
             if len > self.cap {
-                return Err(CapacityError { what: "buffer", capacity: self.cap, needed: len });
+                return Err(CapacityError {
+                    what: "buffer",
+                    capacity: self.cap,
+                    needed: len,
+                });
             }
             self.v.resize(len, fill);
             Ok(())
@@ -157,10 +169,16 @@ mod heap {
         type Particles<T: Copy + Send + Sync> = HeapBuf<T>;
         type Contacts<T: Copy + Send + Sync> = HeapBuf<T>;
         fn particles<T: Copy + Send + Sync>(cap: usize) -> Result<HeapBuf<T>, CapacityError> {
-            Ok(HeapBuf { v: Vec::with_capacity(cap), cap })
+            Ok(HeapBuf {
+                v: Vec::with_capacity(cap),
+                cap,
+            })
         }
         fn contacts<T: Copy + Send + Sync>(cap: usize) -> Result<HeapBuf<T>, CapacityError> {
-            Ok(HeapBuf { v: Vec::with_capacity(cap), cap })
+            Ok(HeapBuf {
+                v: Vec::with_capacity(cap),
+                cap,
+            })
         }
     }
 }

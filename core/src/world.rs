@@ -34,7 +34,11 @@ pub struct WorldConfig<R: Real> {
 impl<R: Real> WorldConfig<R> {
     /// A configuration with PFC's default damping.
     pub fn new(dt: R, skin: R) -> Self {
-        WorldConfig { dt, damping: R::of(DEFAULT_LOCAL_DAMPING), skin }
+        WorldConfig {
+            dt,
+            damping: R::of(DEFAULT_LOCAL_DAMPING),
+            skin,
+        }
     }
 }
 
@@ -128,7 +132,12 @@ fn wall_kinematics<R: Real>(a: &Disk<R>, w: &Wall<R>) -> Option<Kinematics<R>> {
 
 /// Stage work of one disk-disk contact for one step.
 #[inline(always)]
-fn contact_kernel<R: Real, L: ContactLaw<R>>(law: &L, disks: &[Disk<R>], c: &mut Contact<R, L::History>, dt: R) {
+fn contact_kernel<R: Real, L: ContactLaw<R>>(
+    law: &L,
+    disks: &[Disk<R>],
+    c: &mut Contact<R, L::History>,
+    dt: R,
+) {
     let a = &disks[c.i as usize];
     let b = &disks[c.j as usize];
     let l = branch(a, b);
@@ -175,7 +184,12 @@ fn disk_kernel<R: Real, H>(
 
 impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
     /// An empty world able to hold `max_disks` disks and `max_contacts` contacts.
-    pub fn new(config: WorldConfig<R>, law: L, max_disks: usize, max_contacts: usize) -> Result<Self, CapacityError> {
+    pub fn new(
+        config: WorldConfig<R>,
+        law: L,
+        max_disks: usize,
+        max_contacts: usize,
+    ) -> Result<Self, CapacityError> {
         Ok(World {
             config,
             law,
@@ -210,7 +224,11 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
 
     /// Adds a wall; returns its index.
     pub fn add_wall(&mut self, w: Wall<R>) -> Result<usize, CapacityError> {
-        self.walls.push(w).map_err(|_| CapacityError { what: "walls", capacity: MAX_WALLS, needed: MAX_WALLS + 1 })?;
+        self.walls.push(w).map_err(|_| CapacityError {
+            what: "walls",
+            capacity: MAX_WALLS,
+            needed: MAX_WALLS + 1,
+        })?;
         self.needs_rebuild = true;
         Ok(self.walls.len() - 1)
     }
@@ -313,7 +331,11 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
                 }
             });
             if overflow {
-                return Err(CapacityError { what: "neighbours of one disk", capacity: MAX_NEIGHBOURS, needed: MAX_NEIGHBOURS + 1 });
+                return Err(CapacityError {
+                    what: "neighbours of one disk",
+                    capacity: MAX_NEIGHBOURS,
+                    needed: MAX_NEIGHBOURS + 1,
+                });
             }
             cands.sort_unstable();
             let start = p;
@@ -340,7 +362,10 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let n = self.disks.len();
         let nc = self.contacts.len();
         self.adj_start.resize(n, 0)?;
-        self.adj.resize(nc, [0, 0]).map_err(|e| CapacityError { what: "adjacency", ..e })?;
+        self.adj.resize(nc, [0, 0]).map_err(|e| CapacityError {
+            what: "adjacency",
+            ..e
+        })?;
         for s in self.adj_start.iter_mut() {
             *s = 0;
         }
@@ -379,7 +404,9 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
                     continue;
                 }
                 let key = (wi as u32, i as u32);
-                while p < self.wall_contacts.len() && (self.wall_contacts[p].wall, self.wall_contacts[p].i) < key {
+                while p < self.wall_contacts.len()
+                    && (self.wall_contacts[p].wall, self.wall_contacts[p].i) < key
+                {
                     p += 1;
                 }
                 let fs = match self.wall_contacts.get(p) {
@@ -388,7 +415,12 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
                 };
                 push(
                     &mut self.wall_spare,
-                    WallContact { wall: key.0, i: key.1, fs, force: V2::<R>::ZERO },
+                    WallContact {
+                        wall: key.0,
+                        i: key.1,
+                        fs,
+                        force: V2::<R>::ZERO,
+                    },
                     "wall contacts",
                 )?;
             }
@@ -470,7 +502,11 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let refpos = &self.refpos[..];
         let range = move |i: usize| {
             let s = adj_start[i] as usize;
-            let e = if i + 1 < n { adj_start[i + 1] as usize } else { total };
+            let e = if i + 1 < n {
+                adj_start[i + 1] as usize
+            } else {
+                total
+            };
             &flat[s..e]
         };
         #[cfg(feature = "std")]
@@ -570,7 +606,9 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let mut made = 0;
         for idx in 0..self.contacts.len() {
             let c = self.contacts[idx];
-            let Some(k) = self.contact_kinematics(&c) else { continue };
+            let Some(k) = self.contact_kinematics(&c) else {
+                continue;
+            };
             if k.gap > gap_tol {
                 continue;
             }

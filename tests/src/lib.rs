@@ -10,7 +10,12 @@ pub type TestWorld<R, L> = World<R, L, Heap>;
 
 /// A linear contact with the given modulus and friction, `kratio` 1.5, no dashpot.
 pub fn linear<R: Real>(emod: f64, fric: f64) -> LinearContact<R> {
-    LinearContact { emod: R::of(emod), kratio: R::of(1.5), fric: R::of(fric), dp_nratio: R::ZERO }
+    LinearContact {
+        emod: R::of(emod),
+        kratio: R::of(1.5),
+        fric: R::of(fric),
+        dp_nratio: R::ZERO,
+    }
 }
 
 /// A parallel bond with the given strengths (Pa) and `pb_emod` (Pa).
@@ -31,7 +36,10 @@ pub struct Lcg(pub u64);
 impl Lcg {
     /// Uniform in [0, 1).
     pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
 }
@@ -39,7 +47,14 @@ impl Lcg {
 /// A bonded hexagonal cluster of `nx * ny` equal disks of radius `r`, spaced with a surface
 /// gap of `gap` so that the linear contacts stay open and only bonds act. Each disk gets a
 /// random velocity of order `v` and spin of order `v / r`; damping is off.
-pub fn bonded_cluster<R: Real>(nx: usize, ny: usize, r: f64, gap: f64, v: f64, seed: u64) -> TestWorld<R, BondedParticleLaw<R>> {
+pub fn bonded_cluster<R: Real>(
+    nx: usize,
+    ny: usize,
+    r: f64,
+    gap: f64,
+    v: f64,
+    seed: u64,
+) -> TestWorld<R, BondedParticleLaw<R>> {
     let law = BondedParticleLaw::new(linear::<R>(1e8, 0.0), bond::<R>(1e8, 1e12, 1e12, 30.0), ());
     let mut cfg = WorldConfig::new(R::of(1e-8), R::of(0.2 * r));
     cfg.damping = R::ZERO;
@@ -57,7 +72,10 @@ pub fn bonded_cluster<R: Real>(nx: usize, ny: usize, r: f64, gap: f64, v: f64, s
         }
     }
     let made = w.install_bonds(R::of(1.5 * gap), 7).unwrap();
-    assert!(made >= 2 * nx * ny - nx - ny, "a hex cluster has about 3 bonds per disk, made {made}");
+    assert!(
+        made >= 2 * nx * ny - nx - ny,
+        "a hex cluster has about 3 bonds per disk, made {made}"
+    );
     let dt = w.critical_dt().unwrap().unwrap();
     w.config.dt = dt * R::of(0.1);
     w
@@ -65,11 +83,28 @@ pub fn bonded_cluster<R: Real>(nx: usize, ny: usize, r: f64, gap: f64, v: f64, s
 
 /// A box of four walls around `nx * ny` disks on a square grid with random radii in
 /// [0.6, 1.0] r (some pairs overlapping a little), top and bottom walls closing at `v` m/s.
-pub fn boxed_grid<R: Real, L: ContactLaw<R>>(law: L, nx: usize, ny: usize, r: f64, v: f64, seed: u64) -> TestWorld<R, L> {
-    let mut w = TestWorld::new(WorldConfig::new(R::of(1e-8), R::of(0.2 * r)), law, nx * ny, 6 * nx * ny).unwrap();
+pub fn boxed_grid<R: Real, L: ContactLaw<R>>(
+    law: L,
+    nx: usize,
+    ny: usize,
+    r: f64,
+    v: f64,
+    seed: u64,
+) -> TestWorld<R, L> {
+    let mut w = TestWorld::new(
+        WorldConfig::new(R::of(1e-8), R::of(0.2 * r)),
+        law,
+        nx * ny,
+        6 * nx * ny,
+    )
+    .unwrap();
     let s = 1.95 * r;
     let (width, height) = (s * nx as f64, s * ny as f64);
-    let p = WallContactParams { kn: R::of(2e8), ks: R::of(2e8 / 1.5), fric: R::of(0.5) };
+    let p = WallContactParams {
+        kn: R::of(2e8),
+        ks: R::of(2e8 / 1.5),
+        fric: R::of(0.5),
+    };
     let corners = [(0.0, 0.0), (width, 0.0), (width, height), (0.0, height)];
     for k in 0..4 {
         let (a, b) = (corners[k], corners[(k + 1) % 4]);
@@ -85,7 +120,11 @@ pub fn boxed_grid<R: Real, L: ContactLaw<R>>(law: L, nx: usize, ny: usize, r: f6
     for iy in 0..ny {
         for ix in 0..nx {
             let rad = r * (0.6 + 0.4 * rng.next());
-            let d = Disk::new(point::<R>(s * (ix as f64 + 0.5), s * (iy as f64 + 0.5)), R::of(rad), R::of(RHO));
+            let d = Disk::new(
+                point::<R>(s * (ix as f64 + 0.5), s * (iy as f64 + 0.5)),
+                R::of(rad),
+                R::of(RHO),
+            );
             w.add_disk(d).unwrap();
         }
     }

@@ -7,7 +7,16 @@ use dem_tests::*;
 fn snapshot<R: Real, L: ContactLaw<R>>(w: &TestWorld<R, L>) -> Vec<u64> {
     let mut out = Vec::new();
     for d in w.disks() {
-        for v in [d.pos.x(), d.pos.y(), d.pos_lo.x(), d.pos_lo.y(), d.vel.x(), d.vel.y(), d.spin, d.rot] {
+        for v in [
+            d.pos.x(),
+            d.pos.y(),
+            d.pos_lo.x(),
+            d.pos_lo.y(),
+            d.vel.x(),
+            d.vel.y(),
+            d.spin,
+            d.rot,
+        ] {
             out.push(v.f64().to_bits());
         }
     }
@@ -24,7 +33,10 @@ fn run<R: Real, L: ContactLaw<R>>(law: L, threads: usize, install: bool) -> Vec<
         w.install_bonds(R::of(1e-4), 3).unwrap();
     }
     w.parallel = threads > 1;
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         for _ in 0..1500 {
             w.step().unwrap();
@@ -36,7 +48,11 @@ fn run<R: Real, L: ContactLaw<R>>(law: L, threads: usize, install: bool) -> Vec<
 
 #[test]
 fn rayon_and_serial_paths_give_identical_bytes_bonded_f64() {
-    let law = BondedParticleLaw::new(linear::<f64>(1e8, 0.5), bond::<f64>(1e8, 2e5, 2e5, 30.0), ());
+    let law = BondedParticleLaw::new(
+        linear::<f64>(1e8, 0.5),
+        bond::<f64>(1e8, 2e5, 2e5, 30.0),
+        (),
+    );
     let serial = run::<f64, _>(law, 1, true);
     assert_eq!(serial, run::<f64, _>(law, 2, true));
     assert_eq!(serial, run::<f64, _>(law, 3, true));
@@ -44,6 +60,11 @@ fn rayon_and_serial_paths_give_identical_bytes_bonded_f64() {
 
 #[test]
 fn rayon_and_serial_paths_give_identical_bytes_hooke_f32() {
-    let law = HookeContact { kn: 1e8f32, kt: 1e8 / 1.5, gamma_n: 2.2e5, mu: 0.5 };
+    let law = HookeContact {
+        kn: 1e8f32,
+        kt: 1e8 / 1.5,
+        gamma_n: 2.2e5,
+        mu: 0.5,
+    };
     assert_eq!(run::<f32, _>(law, 1, false), run::<f32, _>(law, 2, false));
 }

@@ -40,7 +40,11 @@ fn impact<R: Real, L: ContactLaw<R>>(w: &mut TestWorld<R, L>) -> (f64, f64, f64)
 #[test]
 fn head_on_impact_matches_linear_spring_closed_form() {
     let (r, v, emod) = (1e-3, 0.1, 1e8);
-    let law = BondedParticleLaw::new(linear::<f64>(emod, 0.0), bond::<f64>(1e8, 1e6, 1e6, 30.0), ());
+    let law = BondedParticleLaw::new(
+        linear::<f64>(emod, 0.0),
+        bond::<f64>(1e8, 1e6, 1e6, 30.0),
+        (),
+    );
     let m = RHO * std::f64::consts::PI * r * r;
     let m_eff = m / 2.0;
     // kn = 2 min(r) t emod / (r1 + r2) = emod for equal disks at unit thickness.
@@ -50,8 +54,14 @@ fn head_on_impact_matches_linear_spring_closed_form() {
     let (t, peak, rebound) = impact(&mut w);
     let peak_expected = v * (m_eff / kn).sqrt();
     assert!((t / tc - 1.0).abs() < 0.01, "contact time {t} vs {tc}");
-    assert!((peak / peak_expected - 1.0).abs() < 0.01, "peak overlap {peak} vs {peak_expected}");
-    assert!((rebound / v - 1.0).abs() < 0.01, "rebound speed {rebound} vs {v}");
+    assert!(
+        (peak / peak_expected - 1.0).abs() < 0.01,
+        "peak overlap {peak} vs {peak_expected}"
+    );
+    assert!(
+        (rebound / v - 1.0).abs() < 0.01,
+        "rebound speed {rebound} vs {v}"
+    );
 }
 
 #[test]
@@ -60,12 +70,21 @@ fn spring_dashpot_restitution_matches_closed_form() {
     let m_eff = RHO * std::f64::consts::PI * r * r / 2.0;
     let zeta: f64 = 0.2;
     let gamma_n = 2.0 * zeta * (kn / m_eff).sqrt();
-    let law = HookeContact { kn, kt: kn / 1.5, gamma_n, mu: 0.5 };
+    let law = HookeContact {
+        kn,
+        kt: kn / 1.5,
+        gamma_n,
+        mu: 0.5,
+    };
     let tc = std::f64::consts::PI * (m_eff / kn).sqrt();
     let mut w = head_on::<f64, _>(law, r, v, tc / 4000.0);
     let (_, _, rebound) = impact(&mut w);
     let e = (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
-    assert!((rebound / v / e - 1.0).abs() < 0.01, "restitution {} vs {e}", rebound / v);
+    assert!(
+        (rebound / v / e - 1.0).abs() < 0.01,
+        "restitution {} vs {e}",
+        rebound / v
+    );
 }
 
 /// Total energy at step n: elastic at x_n (bond forces are brought up to x_n during step n)
@@ -75,8 +94,11 @@ fn energy_drift<R: Real>(steps: usize) -> f64 {
     let mut e0 = None;
     let mut worst = 0.0f64;
     for s in 0..steps {
-        let before: Vec<(f64, f64, f64)> =
-            w.disks().iter().map(|d| (d.vel.x().f64(), d.vel.y().f64(), d.spin.f64())).collect();
+        let before: Vec<(f64, f64, f64)> = w
+            .disks()
+            .iter()
+            .map(|d| (d.vel.x().f64(), d.vel.y().f64(), d.spin.f64()))
+            .collect();
         w.step().unwrap();
         if s % 100 != 0 {
             continue;
@@ -87,7 +109,11 @@ fn energy_drift<R: Real>(steps: usize) -> f64 {
             .iter()
             .zip(&before)
             .map(|(d, b)| {
-                let (vx, vy, om) = ((d.vel.x().f64() + b.0) / 2.0, (d.vel.y().f64() + b.1) / 2.0, (d.spin.f64() + b.2) / 2.0);
+                let (vx, vy, om) = (
+                    (d.vel.x().f64() + b.0) / 2.0,
+                    (d.vel.y().f64() + b.1) / 2.0,
+                    (d.spin.f64() + b.2) / 2.0,
+                );
                 0.5 * d.mass().f64() * (vx * vx + vy * vy) + 0.5 * d.inertia().f64() * om * om
             })
             .sum();
@@ -116,7 +142,11 @@ fn undamped_bonded_assembly_conserves_energy_f32() {
 #[test]
 fn linear_momentum_is_conserved_to_rounding() {
     let mut w = bonded_cluster::<f64>(8, 8, 1e-3, 2e-5, 0.01, 11);
-    let scale: f64 = w.disks().iter().map(|d| d.mass() * (d.vel.x.abs() + d.vel.y.abs())).sum();
+    let scale: f64 = w
+        .disks()
+        .iter()
+        .map(|d| d.mass() * (d.vel.x.abs() + d.vel.y.abs()))
+        .sum();
     let p0 = measure::momentum(&w);
     for _ in 0..20_000 {
         w.step().unwrap();
@@ -174,7 +204,10 @@ fn bonded_pair_breaks_in_tension_at_pb_ten_times_area() {
     assert_eq!(status, BondStatus::BrokenTension);
     let strength = w.law.bond.pb_ten * area;
     let f = -last.fn_;
-    assert!((f / strength - 1.0).abs() < 0.01, "tensile force at break {f} vs {strength}");
+    assert!(
+        (f / strength - 1.0).abs() < 0.01,
+        "tensile force at break {f} vs {strength}"
+    );
 }
 
 #[test]
@@ -185,12 +218,19 @@ fn bonded_pair_breaks_in_shear_at_the_coulomb_limit() {
     // Shearing a pair of fixed disks also stretches the bond a little (the normal turns), so
     // the Coulomb limit is taken at the normal stress the bond carried when it broke.
     assert_shear_break_at_coulomb_limit(&w.law.bond, &last, area);
-    assert!(last.fn_.abs() / area < 0.05 * w.law.bond.pb_coh, "nearly pure shear");
+    assert!(
+        last.fn_.abs() / area < 0.05 * w.law.bond.pb_coh,
+        "nearly pure shear"
+    );
 }
 
 fn assert_shear_break_at_coulomb_limit(b: &ParallelBond<f64>, last: &Bond<f64>, area: f64) {
     let strength = (b.pb_coh + last.fn_ / area * b.pb_fa.to_radians().tan()) * area;
-    assert!((last.fs.abs() / strength - 1.0).abs() < 0.01, "shear force at break {} vs {strength}", last.fs);
+    assert!(
+        (last.fs.abs() / strength - 1.0).abs() < 0.01,
+        "shear force at break {} vs {strength}",
+        last.fs
+    );
 }
 
 #[test]
@@ -199,7 +239,11 @@ fn compression_raises_the_bond_shear_strength_by_tan_pb_fa() {
     let (mut w, area) = driven_pair((0.0, 1e-3), Some(sigma));
     let (status, last) = until_break(&mut w);
     assert_eq!(status, BondStatus::BrokenShear);
-    assert!(last.fn_ / area > 0.5 * sigma, "bond still compressed: {} Pa", last.fn_ / area);
+    assert!(
+        last.fn_ / area > 0.5 * sigma,
+        "bond still compressed: {} Pa",
+        last.fn_ / area
+    );
     assert_shear_break_at_coulomb_limit(&w.law.bond, &last, area);
     // and the compression made it stronger than its cohesion alone
     assert!(last.fs.abs() > 1.2 * w.law.bond.pb_coh * area);
@@ -208,10 +252,23 @@ fn compression_raises_the_bond_shear_strength_by_tan_pb_fa() {
 #[test]
 fn disk_slides_on_a_wall_at_fric_times_normal_force() {
     let (r, fric, n) = (1e-3, 0.4, 10.0);
-    let law = BondedParticleLaw::new(linear::<f64>(1e8, fric), bond::<f64>(1e8, 1e6, 1e6, 30.0), ());
+    let law = BondedParticleLaw::new(
+        linear::<f64>(1e8, fric),
+        bond::<f64>(1e8, 1e6, 1e6, 30.0),
+        (),
+    );
     let mut w = TestWorld::new(WorldConfig::new(2e-8, 2e-4), law, 1, 4).unwrap();
-    let params = WallContactParams { kn: 2e8, ks: 2e8 / 1.5, fric };
-    w.add_wall(Wall::new(point::<f64>(-1.0, 0.0), point::<f64>(1.0, 0.0), params)).unwrap();
+    let params = WallContactParams {
+        kn: 2e8,
+        ks: 2e8 / 1.5,
+        fric,
+    };
+    w.add_wall(Wall::new(
+        point::<f64>(-1.0, 0.0),
+        point::<f64>(1.0, 0.0),
+        params,
+    ))
+    .unwrap();
     let mut d = Disk::new(point::<f64>(0.0, r), r, RHO);
     d.inv_inertia = 0.0; // no rolling: the disk can only stick or slide
     w.add_disk(d).unwrap();
@@ -233,9 +290,19 @@ fn disk_slides_on_a_wall_at_fric_times_normal_force() {
         }
     }
     let onset = onset.expect("the disk never slid");
-    assert!(max_ratio <= 1.0 + 1e-9, "shear force exceeded fric N: ratio {max_ratio}");
-    assert!((max_ratio - 1.0).abs() < 0.01, "shear force reached {max_ratio} of fric N");
-    assert!((onset / (fric * n) - 1.0).abs() < 0.01, "sliding began at push {onset} vs fric N {}", fric * n);
+    assert!(
+        max_ratio <= 1.0 + 1e-9,
+        "shear force exceeded fric N: ratio {max_ratio}"
+    );
+    assert!(
+        (max_ratio - 1.0).abs() < 0.01,
+        "shear force reached {max_ratio} of fric N"
+    );
+    assert!(
+        (onset / (fric * n) - 1.0).abs() < 0.01,
+        "sliding began at push {onset} vs fric N {}",
+        fric * n
+    );
 }
 
 #[test]
@@ -257,10 +324,18 @@ fn bond_history_survives_neighbour_rebuilds() {
     for _ in 0..20_000 {
         w.step().unwrap();
     }
-    assert!(w.rebuilds() > rebuilds + 5, "the pair moved far enough to force rebuilds");
+    assert!(
+        w.rebuilds() > rebuilds + 5,
+        "the pair moved far enough to force rebuilds"
+    );
     let after = w.contacts()[0].hist.bond;
     assert_eq!(after.status, BondStatus::Intact);
-    assert!((after.fn_ - before.fn_).abs() <= 1e-6 * before.fn_.abs(), "bond force {} -> {}", before.fn_, after.fn_);
+    assert!(
+        (after.fn_ - before.fn_).abs() <= 1e-6 * before.fn_.abs(),
+        "bond force {} -> {}",
+        before.fn_,
+        after.fn_
+    );
 }
 
 #[test]
@@ -276,7 +351,11 @@ fn f32_and_f64_agree_on_a_short_bonded_run() {
     }
     let (mut dv, mut dx) = (0.0f64, 0.0f64);
     for (p, q) in a.disks().iter().zip(b.disks()) {
-        dv = dv.max((p.vel.x - q.vel.x as f64).abs().max((p.vel.y - q.vel.y as f64).abs()));
+        dv = dv.max(
+            (p.vel.x - q.vel.x as f64)
+                .abs()
+                .max((p.vel.y - q.vel.y as f64).abs()),
+        );
         let (pp, qq) = (p.position_f64(), q.position_f64());
         dx = dx.max((pp.0 - qq.0).abs().max((pp.1 - qq.1).abs()));
     }
@@ -287,17 +366,27 @@ fn f32_and_f64_agree_on_a_short_bonded_run() {
 
 #[test]
 fn full_storage_is_a_typed_error_not_a_panic() {
-    let law = BondedParticleLaw::new(linear::<f32>(1e8, 0.5), bond::<f32>(1e8, 1e6, 1e6, 30.0), ());
-    let mut w: World<f32, _, Fixed<4, 4>> = World::new(WorldConfig::new(1e-7, 1e-4), law, 4, 4).unwrap();
+    let law = BondedParticleLaw::new(
+        linear::<f32>(1e8, 0.5),
+        bond::<f32>(1e8, 1e6, 1e6, 30.0),
+        (),
+    );
+    let mut w: World<f32, _, Fixed<4, 4>> =
+        World::new(WorldConfig::new(1e-7, 1e-4), law, 4, 4).unwrap();
     for i in 0..4 {
-        w.add_disk(Disk::new(point::<f32>(i as f64 * 1e-3, 0.0), 5e-4, 2650.0)).unwrap();
+        w.add_disk(Disk::new(point::<f32>(i as f64 * 1e-3, 0.0), 5e-4, 2650.0))
+            .unwrap();
     }
-    let err = w.add_disk(Disk::new(point::<f32>(1.0, 0.0), 5e-4, 2650.0)).unwrap_err();
+    let err = w
+        .add_disk(Disk::new(point::<f32>(1.0, 0.0), 5e-4, 2650.0))
+        .unwrap_err();
     assert_eq!((err.what, err.capacity), ("disks", 4));
     // Four touching disks in a row and one contact slot too few: the rebuild reports it.
-    let mut w: World<f32, _, Fixed<4, 2>> = World::new(WorldConfig::new(1e-7, 1e-4), law, 4, 2).unwrap();
+    let mut w: World<f32, _, Fixed<4, 2>> =
+        World::new(WorldConfig::new(1e-7, 1e-4), law, 4, 2).unwrap();
     for i in 0..4 {
-        w.add_disk(Disk::new(point::<f32>(i as f64 * 1e-3, 0.0), 5e-4, 2650.0)).unwrap();
+        w.add_disk(Disk::new(point::<f32>(i as f64 * 1e-3, 0.0), 5e-4, 2650.0))
+            .unwrap();
     }
     let err = w.step().unwrap_err();
     assert_eq!((err.what, err.capacity), ("contacts", 2));
@@ -306,15 +395,25 @@ fn full_storage_is_a_typed_error_not_a_panic() {
 #[test]
 fn critical_time_step_of_a_pair_matches_sqrt_m_over_k() {
     let r = 1e-3;
-    let law = BondedParticleLaw::new(linear::<f64>(1e8, 0.5), bond::<f64>(1e8, 1e6, 1e6, 30.0), ());
+    let law = BondedParticleLaw::new(
+        linear::<f64>(1e8, 0.5),
+        bond::<f64>(1e8, 1e6, 1e6, 30.0),
+        (),
+    );
     let mut w = TestWorld::new(WorldConfig::new(1e-7, 2e-4), law, 2, 4).unwrap();
-    w.add_disk(Disk::new(point::<f64>(0.0, 0.0), r, RHO)).unwrap();
-    w.add_disk(Disk::new(point::<f64>(2.0 * r - 1e-7, 0.0), r, RHO)).unwrap();
+    w.add_disk(Disk::new(point::<f64>(0.0, 0.0), r, RHO))
+        .unwrap();
+    w.add_disk(Disk::new(point::<f64>(2.0 * r - 1e-7, 0.0), r, RHO))
+        .unwrap();
     let dt = w.critical_dt().unwrap().unwrap();
     let m = RHO * std::f64::consts::PI * r * r;
     let kn = 1e8; // emod for equal disks
     let ks = kn / 1.5;
     let tran = (m / (kn + ks)).sqrt();
     let rot = (0.5 * m * r * r / (ks * r * r)).sqrt();
-    assert!((dt / tran.min(rot) - 1.0).abs() < 1e-12, "dt {dt} vs {}", tran.min(rot));
+    assert!(
+        (dt / tran.min(rot) - 1.0).abs() < 1e-12,
+        "dt {dt} vs {}",
+        tran.min(rot)
+    );
 }

@@ -9,7 +9,10 @@ use std::path::Path;
 
 /// Writes `bytes` to `path` atomically.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let mut tmp = tempfile::Builder::new()
         .prefix(".dem-")
         .suffix(".tmp")
@@ -17,6 +20,7 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
         .map_err(|e| CliError::Other(format!("cannot create a file in {}: {e}", dir.display())))?;
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
-    tmp.persist(path).map_err(|e| CliError::Other(format!("cannot write {}: {}", path.display(), e.error)))?;
+    tmp.persist(path)
+        .map_err(|e| CliError::Other(format!("cannot write {}: {}", path.display(), e.error)))?;
     Ok(())
 }

@@ -13,7 +13,13 @@ use crate::real::Real;
 /// Per-contact history of the bonded-particle law.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(bound(serialize = "S: serde::Serialize", deserialize = "S: serde::de::DeserializeOwned")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "S: serde::Serialize",
+        deserialize = "S: serde::de::DeserializeOwned"
+    ))
+)]
 pub struct BondedHistory<R: Real, S> {
     /// Shear force of the linear contact on `i` along `t`, N.
     pub fs: R,
@@ -26,7 +32,13 @@ pub struct BondedHistory<R: Real, S> {
 /// Linear contact and parallel bond, plus the effect `E` (`()` = baseline).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(bound(serialize = "E: serde::Serialize", deserialize = "E: serde::de::DeserializeOwned")))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "E: serde::Serialize",
+        deserialize = "E: serde::de::DeserializeOwned"
+    ))
+)]
 pub struct BondedParticleLaw<R: Real, E = ()> {
     /// Stages 1 and 2.
     pub contact: LinearContact<R>,
@@ -40,7 +52,12 @@ pub struct BondedParticleLaw<R: Real, E = ()> {
 impl<R: Real, E: Effect<R>> BondedParticleLaw<R, E> {
     /// Composes the law; derived constants are computed here, once per run.
     pub fn new(contact: LinearContact<R>, bond: ParallelBond<R>, effect: E) -> Self {
-        BondedParticleLaw { contact, bond, effect, tan_fa: bond.tan_fa() }
+        BondedParticleLaw {
+            contact,
+            bond,
+            effect,
+            tan_fa: bond.tan_fa(),
+        }
     }
 }
 
@@ -53,7 +70,10 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
         let touching = k.gap < R::ZERO;
         let (normal, shear) = if touching {
             let normal = self.contact.normal(kn, k);
-            (normal, self.contact.tangential(ks, k, &mut h.fs, normal, dt))
+            (
+                normal,
+                self.contact.tangential(ks, k, &mut h.fs, normal, dt),
+            )
         } else {
             h.fs = R::ZERO;
             (R::ZERO, R::ZERO)
@@ -63,7 +83,9 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
             let s = self.bond.section(k.ri, k.rj);
             self.bond.load(&s, k, b, dt);
             let st = self.bond.stress(&s, b);
-            let status = self.effect.failure(&self.bond, self.tan_fa, &s, b, &st, &mut h.effect);
+            let status = self
+                .effect
+                .failure(&self.bond, self.tan_fa, &s, b, &st, &mut h.effect);
             if status != BondStatus::Intact {
                 b.status = status;
                 b.fn_ = R::ZERO;

@@ -26,7 +26,15 @@ pub struct HookeContact<R: Real> {
 }
 
 #[inline(always)]
-fn spring_dashpot<R: Real>(kn: R, kt: R, mu: R, gamma_n: R, k: &Kinematics<R>, fs: &mut R, dt: R) -> Interaction<R> {
+fn spring_dashpot<R: Real>(
+    kn: R,
+    kt: R,
+    mu: R,
+    gamma_n: R,
+    k: &Kinematics<R>,
+    fs: &mut R,
+    dt: R,
+) -> Interaction<R> {
     let normal = -kn * k.gap - k.m_eff * gamma_n * k.vn;
     let trial = *fs + kt * k.vs * dt;
     let limit = mu * normal.abs();
@@ -53,7 +61,13 @@ impl<R: Real> ContactLaw<R> for HookeContact<R> {
     }
 
     #[inline(always)]
-    fn wall(&self, w: &WallContactParams<R>, k: &Kinematics<R>, fs: &mut R, dt: R) -> Interaction<R> {
+    fn wall(
+        &self,
+        w: &WallContactParams<R>,
+        k: &Kinematics<R>,
+        fs: &mut R,
+        dt: R,
+    ) -> Interaction<R> {
         if k.gap >= R::ZERO {
             *fs = R::ZERO;
             return Interaction::default();

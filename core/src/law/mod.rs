@@ -106,7 +106,13 @@ pub trait ContactLaw<R: Real>: Copy + Send + Sync {
     }
 
     /// A disk against a wall for one step; `fs` is the wall contact's shear force history.
-    fn wall(&self, w: &WallContactParams<R>, k: &Kinematics<R>, fs: &mut R, dt: R) -> Interaction<R> {
+    fn wall(
+        &self,
+        w: &WallContactParams<R>,
+        k: &Kinematics<R>,
+        fs: &mut R,
+        dt: R,
+    ) -> Interaction<R> {
         linear::wall_contact(w, k, fs, dt)
     }
 

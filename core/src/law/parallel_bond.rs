@@ -95,7 +95,12 @@ impl<R: Real> ParallelBond<R> {
 
     /// A new intact, stress-free bond with the law's strengths.
     pub fn install(&self) -> Bond<R> {
-        Bond { status: BondStatus::Intact, ten: self.pb_ten, coh: self.pb_coh, ..Bond::default() }
+        Bond {
+            status: BondStatus::Intact,
+            ten: self.pb_ten,
+            coh: self.pb_coh,
+            ..Bond::default()
+        }
     }
 
     /// Advances the bond's forces by one step of relative motion (elastic trial).

@@ -1,0 +1,190 @@
+//! Raw command-line flags (clap) and their conversion into validated configurations.
+//!
+//! Interface units are named in every flag: mm for lengths, MPa for stresses, strain as a
+//! fraction, 1/s for strain rates. Nothing is run until every flag has been checked.
+
+use crate::error::{CliError, Result};
+use crate::genesis::{PackConfig, DEFAULT_SIGMA0};
+use crate::model::{self, Model, PRESET_POROSITY};
+use crate::specimen::Specimen;
+use std::path::PathBuf;
+
+/// Floating-point precision of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Precision {
+    /// Single precision (compensated positions keep quasi-static motion).
+    F32,
+    /// Double precision.
+    F64,
+}
+
+impl Precision {
+    /// Name used in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
+/// The material: preset, model file and overrides.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ModelArgs {
+    /// Material preset: sandstone-10 (default), sandstone-12, sandstone-14.
+    #[arg(long)]
+    pub material: Option<String>,
+    /// A model file (TOML, PFC parameter names, MPa and degrees) applied over the preset.
+    #[arg(long, value_name = "FILE.toml")]
+    pub model: Option<PathBuf>,
+    /// Override one parameter, e.g. `--set pb_ten=4.5` (MPa); repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+impl ModelArgs {
+    /// The validated model.
+    pub fn resolve(&self) -> Result<Model> {
+        model::resolve(self.material.as_deref(), self.model.as_deref(), &self.sets)
+    }
+}
+
+/// Run settings shared by every command that steps a world.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Floating-point precision of the kernel.
+    #[arg(long, value_enum, default_value = "f64")]
+    pub precision: Precision,
+    /// Threads for force evaluation (results are identical for any count).
+    #[arg(long, default_value_t = default_threads())]
+    pub threads: usize,
+    /// Random seed of the packing (and of per-bond draws).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+impl RunArgs {
+    /// Checks the thread count.
+    pub fn validate(&self) -> Result<()> {
+        if self.threads == 0 || self.threads > 1024 {
+            return Err(CliError::bad("--threads", self.threads, "1 to 1024"));
+        }
+        Ok(())
+    }
+}
+
+/// How to obtain a specimen: a file, or genesis with these settings.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SpecimenArgs {
+    /// A specimen file written by `dem-cli pack` (without one, the command packs its own).
+    #[arg(long, value_name = "FILE")]
+    pub specimen: Option<PathBuf>,
+    /// Minimum disk radius, mm (coarser is faster; the paper's is 0.225).
+    #[arg(long, value_name = "MM", default_value_t = 0.225)]
+    pub rmin: f64,
+    /// Ratio of largest to smallest radius.
+    #[arg(long, default_value_t = 1.66)]
+    pub rratio: f64,
+    /// Specimen width, mm.
+    #[arg(long, value_name = "MM", default_value_t = 63.5)]
+    pub width: f64,
+    /// Specimen height, mm.
+    #[arg(long, value_name = "MM", default_value_t = 127.0)]
+    pub height: f64,
+    /// Target porosity of the packing (2D void fraction).
+    #[arg(long, default_value_t = PRESET_POROSITY)]
+    pub porosity: f64,
+}
+
+impl SpecimenArgs {
+    /// The genesis settings these flags describe, for `model` and `run`.
+    pub fn pack_config(&self, model: &Model, run: &RunArgs) -> Result<PackConfig> {
+        for (name, v) in [
+            ("--rmin (mm)", self.rmin),
+            ("--width (mm)", self.width),
+            ("--height (mm)", self.height),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(CliError::bad(name, v, "> 0"));
+            }
+        }
+        if !(self.porosity > 0.0 && self.porosity < 1.0) {
+            return Err(CliError::bad(
+                "--porosity",
+                self.porosity,
+                "(0, 1), in practice (0.1, 0.5) for 2D disks",
+            ));
+        }
+        let cfg = PackConfig {
+            width: self.width * 1e-3,
+            height: self.height * 1e-3,
+            rmin: self.rmin * 1e-3,
+            rratio: self.rratio,
+            porosity: self.porosity,
+            seed: run.seed,
+            emod: model.emod * 1e6,
+            kratio: model.kratio,
+            density: model.density,
+            sigma0: DEFAULT_SIGMA0,
+            threads: run.threads,
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Loads the specimen file, or packs one (telling the user on stderr).
+    pub fn obtain(&self, model: &Model, run: &RunArgs) -> Result<(Specimen, bool)> {
+        if let Some(p) = &self.specimen {
+            return Ok((Specimen::load(p)?, false));
+        }
+        let cfg = self.pack_config(model, run)?;
+        eprintln!(
+            "no --specimen given: packing a {} x {} mm specimen (rmin {} mm, about {} disks, seed {})",
+            self.width,
+            self.height,
+            self.rmin,
+            cfg.disk_count(),
+            run.seed
+        );
+        let spec = crate::genesis::pack(&cfg, |stage| eprintln!("  genesis: {stage}"))?;
+        // What a run uses is what a file would give back, so packing inline or loading the
+        // saved specimen.txt gives the same run.
+        let spec = Specimen::parse(&spec.to_text(), "packed specimen")?;
+        Ok((spec, true))
+    }
+}
+
+/// Makes the output folder: `out` if given, else a new folder `default` (with `-2`, `-3`...
+/// appended when it exists, so an earlier run is never overwritten).
+pub fn output_dir(out: Option<&PathBuf>, default: &str) -> Result<PathBuf> {
+    let dir = match out {
+        Some(d) => d.clone(),
+        None => {
+            let mut d = PathBuf::from(default);
+            let mut k = 2;
+            while d.exists() {
+                d = PathBuf::from(format!("{default}-{k}"));
+                k += 1;
+            }
+            d
+        }
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::bad(
+            "--out",
+            dir.display(),
+            "a folder (this is a file)",
+        ));
+    }
+    Ok(dir)
+}
+
+/// Creates the output folder (only once the inputs have been validated and the run is done).
+pub fn create_dir(dir: &std::path::Path) -> Result<()> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::Other(format!("cannot create {}: {e}", dir.display())))
+}

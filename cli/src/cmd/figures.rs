@@ -1,0 +1,85 @@
+//! Figures of a compression test: `plot.svg` and the VTK snapshot series.
+
+use super::triaxial::Summary;
+use crate::error::Result;
+use crate::lab::triaxial::TriaxialResult;
+use crate::output::{atomic, plot, vtk};
+use std::path::Path;
+
+/// Writes `plot.svg` and, when the run took snapshots, `snapshot-NNNN.vtp` and `snapshots.pvd`.
+pub fn triaxial(
+    dir: &Path,
+    kind: &str,
+    confining: f64,
+    r: &TriaxialResult,
+    summary: &Summary,
+) -> Result<()> {
+    let q: Vec<(f64, f64)> = r
+        .curve
+        .iter()
+        .map(|p| (p.axial_strain, p.q() / 1e6))
+        .collect();
+    let ev: Vec<(f64, f64)> = r
+        .curve
+        .iter()
+        .map(|p| (p.axial_strain, p.volumetric_strain))
+        .collect();
+    let series = [
+        plot::Series {
+            label: "deviatoric stress q (MPa)",
+            points: &q,
+            axis: plot::Axis::Left,
+            dashed: false,
+        },
+        plot::Series {
+            label: "volumetric strain (contraction +)",
+            points: &ev,
+            axis: plot::Axis::Right,
+            dashed: true,
+        },
+    ];
+    let title = format!(
+        "{kind} test, {confining} MPa confining: peak q {:.2} MPa, E {:.0} MPa, nu {:.3}",
+        summary.peak_deviatoric_mpa, summary.youngs_modulus_mpa, summary.poisson_ratio
+    );
+    let chart = plot::Chart {
+        title: &title,
+        x_label: "axial strain (-)",
+        y_left: "deviatoric stress q (MPa)",
+        y_right: Some("volumetric strain (-)"),
+        series: &series,
+        bands: &[],
+    };
+    atomic::write(&dir.join("plot.svg"), plot::svg(&chart).as_bytes())?;
+    if !r.snapshots.is_empty() {
+        let mut entries = Vec::new();
+        for (k, s) in r.snapshots.iter().enumerate() {
+            let disks: Vec<vtk::SnapshotDisk> = s
+                .disks
+                .iter()
+                .map(|d| vtk::SnapshotDisk {
+                    x: d[0],
+                    y: d[1],
+                    r: d[2],
+                    vx: d[3],
+                    vy: d[4],
+                    rot: d[5],
+                    spin: d[6],
+                })
+                .collect();
+            let bonds: Vec<vtk::SnapshotBond> = s
+                .bonds
+                .iter()
+                .map(|&(i, j, kind)| vtk::SnapshotBond { i, j, kind })
+                .collect();
+            let file = format!("snapshot-{k:04}.vtp");
+            atomic::write(
+                &dir.join(&file),
+                vtk::vtp(&disks, &bonds, s.time).as_bytes(),
+            )?;
+            entries.push((s.time, file));
+        }
+        atomic::write(&dir.join("snapshots.pvd"), vtk::pvd(&entries).as_bytes())?;
+    }
+    Ok(())
+}

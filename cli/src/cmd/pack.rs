@@ -1,0 +1,49 @@
+//! `dem-cli pack`: Potyondy & Cundall genesis to a specimen file.
+
+use crate::args::{ModelArgs, RunArgs, SpecimenArgs};
+use crate::error::{CliError, Result};
+use crate::output::atomic;
+use std::path::PathBuf;
+
+/// Flags of `dem-cli pack`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct PackArgs {
+    /// The specimen file to write.
+    #[arg(long, value_name = "FILE", default_value = "specimen.txt")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub run: RunArgs,
+    #[command(flatten)]
+    pub specimen: SpecimenArgs,
+}
+
+/// Packs and writes the specimen.
+pub fn run(a: &PackArgs) -> Result<()> {
+    a.run.validate()?;
+    if a.specimen.specimen.is_some() {
+        return Err(CliError::Input(
+            "pack makes a specimen: --specimen is not accepted here (use --out)".into(),
+        ));
+    }
+    let model = a.model.resolve()?;
+    let cfg = a.specimen.pack_config(&model, &a.run)?;
+    let started = std::time::Instant::now();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.run.threads)
+        .build()
+        .map_err(|e| CliError::Other(format!("cannot start {} threads: {e}", a.run.threads)))?;
+    let spec =
+        pool.install(|| crate::genesis::pack(&cfg, |stage| eprintln!("genesis: {stage}")))?;
+    atomic::write(&a.out, spec.to_text().as_bytes())?;
+    println!(
+        "packed {} disks in {:.1} s: porosity {:.4} (target {}), written to {}",
+        spec.disks.len(),
+        started.elapsed().as_secs_f64(),
+        spec.porosity,
+        cfg.porosity,
+        a.out.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,258 @@
+//! `dem-cli triaxial` and `dem-cli uniaxial`: flags, the run, and its outputs.
+
+use crate::args::{create_dir, output_dir, ModelArgs, Precision, RunArgs, SpecimenArgs};
+use crate::error::{CliError, Result};
+use crate::lab::triaxial::{self, summarise, TriaxialConfig, TriaxialResult};
+use crate::model::Model;
+use crate::output::{atomic, csv};
+use crate::specimen::Specimen;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Default axial strain rate, 1/s (quasi-static: docs/triaxial.md shows halving it changes
+/// the peak by less than 2 %).
+pub const DEFAULT_STRAIN_RATE: f64 = 10.0;
+/// Default largest axial strain.
+pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
+
+/// Flags of a compression test.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TestArgs {
+    /// Axial strain rate, 1/s (each platen moves at rate x height / 2).
+    #[arg(long, value_name = "1/S", default_value_t = DEFAULT_STRAIN_RATE)]
+    pub strain_rate: f64,
+    /// Stop at this axial strain (fraction) even before the residual stage.
+    #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
+    pub max_strain: f64,
+    /// Axial strain between curve points (fraction).
+    #[arg(long, default_value_t = 1e-4)]
+    pub output_every: f64,
+    /// Output folder (default: a new folder named after the test).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print summary.json on stdout instead of the human summary.
+    #[arg(long)]
+    pub json: bool,
+    /// Particle snapshots (VTK .vtp with a .pvd series) over the loading.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub snapshots: usize,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub run: RunArgs,
+    #[command(flatten)]
+    pub specimen: SpecimenArgs,
+}
+
+/// Flags of `dem-cli triaxial`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TriaxialArgs {
+    /// Confining stress, MPa.
+    #[arg(long, value_name = "MPA")]
+    pub confining: f64,
+    #[command(flatten)]
+    pub test: TestArgs,
+}
+
+/// `summary.json`.
+#[derive(Serialize)]
+pub struct Summary {
+    /// `triaxial` or `uniaxial`.
+    pub test: String,
+    /// Confining stress, MPa.
+    pub confining_mpa: f64,
+    /// Peak deviatoric stress, MPa.
+    pub peak_deviatoric_mpa: f64,
+    /// Axial strain at peak.
+    pub axial_strain_at_peak: f64,
+    /// Secant modulus at 50 % of peak, MPa.
+    pub youngs_modulus_mpa: f64,
+    /// Poisson's ratio at the same point.
+    pub poisson_ratio: f64,
+    /// Residual deviatoric stress, MPa.
+    pub residual_deviatoric_mpa: f64,
+    /// Disks.
+    pub particles: usize,
+    /// Bonds installed.
+    pub bonds: usize,
+    /// Steps.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Axial strain rate, 1/s.
+    pub strain_rate_per_s: f64,
+    /// Why the run stopped.
+    pub stop_reason: String,
+    /// Wall-clock seconds of the run (genesis included when it packed its own specimen).
+    pub wall_seconds: f64,
+    /// `f32` or `f64`.
+    pub precision: String,
+    /// Threads.
+    pub threads: usize,
+    /// Packing seed.
+    pub seed: u64,
+    /// Specimen porosity.
+    pub porosity: f64,
+    /// Bulk density of the specimen, kg/m3.
+    pub bulk_density_kg_m3: f64,
+    /// Every model parameter, in interface units, plus the effects.
+    pub model: ModelBlock,
+}
+
+/// The `model` block: every parameter (MPa, degrees, kg/m3) and the active effects.
+#[derive(Serialize)]
+pub struct ModelBlock {
+    /// Parameters.
+    #[serde(flatten)]
+    pub params: Model,
+    /// Active effects as `name=value` (none in the baseline).
+    pub effects: Vec<String>,
+}
+
+/// Runs a compression test at `confining` MPa; `name` is `triaxial` or `uniaxial`.
+pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
+    let started = Instant::now();
+    if !(confining.is_finite() && (0.0..=1000.0).contains(&confining)) {
+        return Err(CliError::bad("--confining (MPa)", confining, "[0, 1000]"));
+    }
+    if !(a.strain_rate.is_finite() && a.strain_rate > 0.0 && a.strain_rate <= 1000.0) {
+        return Err(CliError::bad(
+            "--strain-rate (1/s)",
+            a.strain_rate,
+            "(0, 1000]",
+        ));
+    }
+    if !(a.max_strain > 0.0 && a.max_strain <= 0.5) {
+        return Err(CliError::bad("--max-strain", a.max_strain, "(0, 0.5]"));
+    }
+    if !(a.output_every > 0.0 && a.output_every <= a.max_strain / 10.0) {
+        return Err(CliError::bad(
+            "--output-every",
+            a.output_every,
+            &format!("(0, {}] (at least 10 points)", a.max_strain / 10.0),
+        ));
+    }
+    if a.snapshots > 1000 {
+        return Err(CliError::bad("--snapshots", a.snapshots, "0 to 1000"));
+    }
+    a.run.validate()?;
+    let model = a.model.resolve()?;
+    let label = if name == "uniaxial" {
+        "uniaxial".to_string()
+    } else {
+        format!("triaxial-{confining}MPa")
+    };
+    let dir = output_dir(a.out.as_ref(), &label)?;
+    if a.specimen.specimen.is_none() {
+        a.specimen.pack_config(&model, &a.run)?;
+    }
+    let (spec, packed) = a.specimen.obtain(&model, &a.run)?;
+    let cfg = TriaxialConfig {
+        confining: confining * 1e6,
+        strain_rate: a.strain_rate,
+        max_strain: a.max_strain,
+        output_every: a.output_every,
+        threads: a.run.threads,
+        seed: a.run.seed,
+        snapshots: a.snapshots,
+    };
+    let bar = crate::progress::bar(a.max_strain, "axial strain");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.run.threads)
+        .build()
+        .map_err(|e| CliError::Other(format!("cannot start {} threads: {e}", a.run.threads)))?;
+    let result = pool.install(|| {
+        let report = |e: f64, _max: f64, q: f64| {
+            crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6))
+        };
+        match a.run.precision {
+            Precision::F32 => triaxial::run::<f32>(&spec, &model, &cfg, report),
+            Precision::F64 => triaxial::run::<f64>(&spec, &model, &cfg, report),
+        }
+    })?;
+    bar.finish_and_clear();
+    let s = summarise(&result.curve);
+    let summary = Summary {
+        test: name.to_string(),
+        confining_mpa: confining,
+        peak_deviatoric_mpa: s.peak_q / 1e6,
+        axial_strain_at_peak: s.strain_at_peak,
+        youngs_modulus_mpa: s.youngs_modulus / 1e6,
+        poisson_ratio: s.poisson_ratio,
+        residual_deviatoric_mpa: s.residual_q / 1e6,
+        particles: result.particles,
+        bonds: result.bonds,
+        steps: result.steps,
+        dt_s: result.dt,
+        strain_rate_per_s: a.strain_rate,
+        stop_reason: result.stop_reason.to_string(),
+        wall_seconds: started.elapsed().as_secs_f64(),
+        precision: a.run.precision.name().to_string(),
+        threads: a.run.threads,
+        seed: a.run.seed,
+        porosity: spec.porosity,
+        bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
+        model: ModelBlock {
+            params: model,
+            effects: Vec::new(),
+        },
+    };
+    create_dir(&dir)?;
+    write_outputs(
+        &dir,
+        &label,
+        name,
+        confining,
+        &result,
+        &summary,
+        if packed { Some(&spec) } else { None },
+    )?;
+    let json =
+        serde_json::to_string_pretty(&summary).map_err(|e| CliError::Other(e.to_string()))?;
+    if a.json {
+        println!("{json}");
+    } else {
+        println!(
+            "{name} at {confining} MPa confining: peak q {:.3} MPa at axial strain {:.4}; E {:.0} MPa, nu {:.3}; residual q {:.3} MPa",
+            summary.peak_deviatoric_mpa, summary.axial_strain_at_peak, summary.youngs_modulus_mpa, summary.poisson_ratio, summary.residual_deviatoric_mpa
+        );
+        println!(
+            "{} disks, {} bonds, {} steps, {:.1} s on {} thread(s), {}; stopped: {}",
+            summary.particles,
+            summary.bonds,
+            summary.steps,
+            summary.wall_seconds,
+            summary.threads,
+            summary.precision,
+            summary.stop_reason
+        );
+        println!(
+            "wrote {}/{{curve.csv, summary.json, plot.svg}}",
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+fn write_outputs(
+    dir: &Path,
+    label: &str,
+    kind: &str,
+    confining: f64,
+    r: &TriaxialResult,
+    summary: &Summary,
+    packed: Option<&Specimen>,
+) -> Result<()> {
+    if let Some(spec) = packed {
+        atomic::write(&dir.join("specimen.txt"), spec.to_text().as_bytes())?;
+    }
+    atomic::write(
+        &dir.join("curve.csv"),
+        csv::triaxial_curve(label, kind, confining, &r.curve).as_bytes(),
+    )?;
+    let json = serde_json::to_string_pretty(summary).map_err(|e| CliError::Other(e.to_string()))?;
+    atomic::write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    super::figures::triaxial(dir, kind, confining, r, summary)?;
+    Ok(())
+}

@@ -1,0 +1,63 @@
+//! Lab test drivers: the machines that load a specimen (platens, servo walls, pressure
+//! boundaries) and the measurements they record.
+
+pub mod triaxial;
+
+use crate::error::{CliError, Result};
+use crate::genesis::BOND_GAP;
+use crate::model::Model;
+use crate::specimen::Specimen;
+use dem_core::prelude::*;
+
+/// The world every lab test runs: the bonded-particle law over heap storage.
+pub type LabWorld<R> = World<R, BondedParticleLaw<R>, Heap>;
+
+/// Contacts reserved per disk: bonds (about 2 per disk), pairs within the skin, and margin.
+pub const CONTACTS_PER_DISK: usize = 6;
+
+/// Loads the specimen's disks into a world with the model's law, installs bonds, and sets the
+/// time step from the bonded stiffness. Walls are the driver's business.
+pub fn build_world<R: Real>(
+    spec: &Specimen,
+    model: &Model,
+    threads: usize,
+    seed: u64,
+) -> Result<LabWorld<R>> {
+    let n = spec.disks.len();
+    if n == 0 {
+        return Err(CliError::Input("the specimen holds no disks".into()));
+    }
+    let mut cfg = WorldConfig::new(R::of(1e-9), R::of(0.5 * spec.rmin));
+    cfg.damping = R::of(model.damping);
+    let mut w = LabWorld::<R>::new(cfg, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;
+    w.parallel = threads > 1;
+    for d in &spec.disks {
+        w.add_disk(Disk::new(
+            point::<R>(d[0], d[1]),
+            R::of(d[2]),
+            R::of(model.density),
+        ))?;
+    }
+    w.install_bonds(R::of(BOND_GAP * spec.rmin), seed)?;
+    Ok(w)
+}
+
+/// Sets the time step to PFC's safety factor times the critical one of the current contacts,
+/// with new contacts allowed for by counting every disk as having at least four.
+pub fn set_time_step<R: Real>(w: &mut LabWorld<R>, model: &Model) -> Result<()> {
+    let crit = w.critical_dt()?;
+    // A disk that gains contacts while loading stiffens; bound it by 4 bonded contacts.
+    let rmin = w
+        .disks()
+        .iter()
+        .fold(f64::MAX, |m, d| m.min(d.radius.f64()));
+    let m_min = model.density * std::f64::consts::PI * rmin * rmin;
+    let k4 = 4.0
+        * 1e6
+        * (model.emod * (1.0 + 1.0 / model.kratio)
+            + model.pb_emod * model.pb_rmul * (1.0 + 1.0 / model.pb_kratio));
+    let bound = (m_min / k4).sqrt();
+    let crit = crit.map_or(bound, |c| c.f64().min(bound));
+    w.config.dt = R::of(dem_core::integrate::DEFAULT_SAFETY * crit);
+    Ok(())
+}

@@ -1,0 +1,392 @@
+//! The material model: micro-parameters in PFC's names, presets, model files and `--set`.
+//!
+//! Units at this interface (the same in `--model` TOML files, `--set key=value` and the `model`
+//! block of `summary.json`): moduli and strengths in MPa, angles in degrees, density in kg/m^3,
+//! everything else dimensionless. Inside the kernel everything is SI.
+
+use crate::error::{CliError, Result};
+use dem_core::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// One parameter's documentation: name, unit, accepted range, meaning.
+pub struct ParamDoc {
+    /// PFC name.
+    pub name: &'static str,
+    /// Unit at the interface.
+    pub unit: &'static str,
+    /// Smallest accepted value (inclusive unless `open_min`).
+    pub min: f64,
+    /// Largest accepted value (inclusive).
+    pub max: f64,
+    /// True when `min` itself is not accepted.
+    pub open_min: bool,
+    /// What it is.
+    pub meaning: &'static str,
+}
+
+/// Every model parameter, in the order of the `model` block.
+pub const PARAMS: &[ParamDoc] = &[
+    ParamDoc {
+        name: "emod",
+        unit: "MPa",
+        min: 0.0,
+        max: 1e6,
+        open_min: true,
+        meaning: "effective modulus E* of the linear contact (kn = 2 min(r) t emod / (r1 + r2))",
+    },
+    ParamDoc {
+        name: "kratio",
+        unit: "-",
+        min: 0.0,
+        max: 100.0,
+        open_min: true,
+        meaning: "normal-to-shear stiffness ratio kn/ks of the linear contact",
+    },
+    ParamDoc {
+        name: "fric",
+        unit: "-",
+        min: 0.0,
+        max: 10.0,
+        open_min: false,
+        meaning: "friction coefficient of the linear contact",
+    },
+    ParamDoc {
+        name: "pb_emod",
+        unit: "MPa",
+        min: 0.0,
+        max: 1e6,
+        open_min: true,
+        meaning: "effective modulus of the parallel bond",
+    },
+    ParamDoc {
+        name: "pb_kratio",
+        unit: "-",
+        min: 0.0,
+        max: 100.0,
+        open_min: true,
+        meaning: "normal-to-shear stiffness ratio of the parallel bond",
+    },
+    ParamDoc {
+        name: "pb_rmul",
+        unit: "-",
+        min: 0.0,
+        max: 1.0,
+        open_min: true,
+        meaning: "bond radius multiplier (bond radius = pb_rmul min(r1, r2))",
+    },
+    ParamDoc {
+        name: "pb_ten",
+        unit: "MPa",
+        min: 0.0,
+        max: 1e5,
+        open_min: true,
+        meaning: "bond tensile strength",
+    },
+    ParamDoc {
+        name: "pb_coh",
+        unit: "MPa",
+        min: 0.0,
+        max: 1e5,
+        open_min: true,
+        meaning: "bond cohesion",
+    },
+    ParamDoc {
+        name: "pb_fa",
+        unit: "deg",
+        min: 0.0,
+        max: 89.0,
+        open_min: false,
+        meaning: "bond friction angle (shear strength = pb_coh + sigma tan pb_fa)",
+    },
+    ParamDoc {
+        name: "density",
+        unit: "kg/m3",
+        min: 0.0,
+        max: 1e5,
+        open_min: true,
+        meaning: "ball (grain) density; the specimen's bulk density is density * (1 - porosity)",
+    },
+    ParamDoc {
+        name: "damping",
+        unit: "-",
+        min: 0.0,
+        max: 0.99,
+        open_min: false,
+        meaning: "local damping coefficient (PFC default 0.7)",
+    },
+];
+
+/// The micro-parameters of a material, in interface units (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// Effective modulus of the linear contact, MPa.
+    pub emod: f64,
+    /// kn/ks of the linear contact.
+    pub kratio: f64,
+    /// Friction coefficient.
+    pub fric: f64,
+    /// Bond effective modulus, MPa.
+    pub pb_emod: f64,
+    /// kn/ks of the bond.
+    pub pb_kratio: f64,
+    /// Bond radius multiplier.
+    pub pb_rmul: f64,
+    /// Bond tensile strength, MPa.
+    pub pb_ten: f64,
+    /// Bond cohesion, MPa.
+    pub pb_coh: f64,
+    /// Bond friction angle, degrees.
+    pub pb_fa: f64,
+    /// Ball density, kg/m^3.
+    pub density: f64,
+    /// Local damping coefficient.
+    pub damping: f64,
+}
+
+/// A named, calibrated material.
+pub struct Preset {
+    /// Name used with `--material`.
+    pub name: &'static str,
+    /// What it represents.
+    pub about: &'static str,
+    /// Its parameters.
+    pub model: Model,
+}
+
+/// The porosity every preset is calibrated at (2D, area fraction of voids).
+pub const PRESET_POROSITY: f64 = 0.16;
+
+/// Presets calibrated at the default resolution (docs/calibration.md says how).
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "sandstone-10",
+        about:
+            "poorly cemented sandstone, 10 % cement (Table 1: UCS 4.96 MPa, nu 0.243, 1792 kg/m3)",
+        model: Model {
+            emod: 1000.0,
+            kratio: 2.5,
+            fric: 0.5,
+            pb_emod: 1000.0,
+            pb_kratio: 2.5,
+            pb_rmul: 1.0,
+            pb_ten: 3.0,
+            pb_coh: 3.0,
+            pb_fa: 30.0,
+            density: 1792.0 / (1.0 - PRESET_POROSITY),
+            damping: 0.7,
+        },
+    },
+    Preset {
+        name: "sandstone-12",
+        about:
+            "poorly cemented sandstone, 12 % cement (Table 1: UCS 7.34 MPa, nu 0.237, 1859 kg/m3)",
+        model: Model {
+            emod: 1300.0,
+            kratio: 2.5,
+            fric: 0.5,
+            pb_emod: 1300.0,
+            pb_kratio: 2.5,
+            pb_rmul: 1.0,
+            pb_ten: 4.5,
+            pb_coh: 4.5,
+            pb_fa: 30.0,
+            density: 1859.0 / (1.0 - PRESET_POROSITY),
+            damping: 0.7,
+        },
+    },
+    Preset {
+        name: "sandstone-14",
+        about:
+            "poorly cemented sandstone, 14 % cement (Table 1: UCS 9.90 MPa, nu 0.231, 1913 kg/m3)",
+        model: Model {
+            emod: 1600.0,
+            kratio: 2.5,
+            fric: 0.5,
+            pb_emod: 1600.0,
+            pb_kratio: 2.5,
+            pb_rmul: 1.0,
+            pb_ten: 6.0,
+            pb_coh: 6.0,
+            pb_fa: 30.0,
+            density: 1913.0 / (1.0 - PRESET_POROSITY),
+            damping: 0.7,
+        },
+    },
+];
+
+/// The default material.
+pub const DEFAULT_MATERIAL: &str = "sandstone-10";
+
+impl Model {
+    /// A preset by name.
+    pub fn preset(name: &str) -> Result<Model> {
+        PRESETS
+            .iter()
+            .find(|p| p.name == name)
+            .map(|p| p.model)
+            .ok_or_else(|| {
+                let names: Vec<_> = PRESETS.iter().map(|p| p.name).collect();
+                CliError::bad("--material", name, &format!("one of {}", names.join(", ")))
+            })
+    }
+
+    /// Reads a model file (TOML with the parameter names as keys; every key optional,
+    /// missing keys come from `base`).
+    pub fn from_toml(text: &str, base: Model, origin: &str) -> Result<Model> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            CliError::Input(format!("{origin}: not a valid model file: {}", e.message()))
+        })?;
+        let mut m = base;
+        for (k, v) in &table {
+            let x = match v {
+                toml::Value::Float(f) => *f,
+                toml::Value::Integer(i) => *i as f64,
+                other => {
+                    return Err(CliError::Input(format!(
+                        "{origin}: {k} = {other}: expected a number in {}",
+                        PARAMS
+                            .iter()
+                            .find(|p| p.name == k)
+                            .map(|p| p.unit)
+                            .unwrap_or("its unit")
+                    )))
+                }
+            };
+            m.set(k, x)
+                .map_err(|e| CliError::Input(format!("{origin}: {e}")))?;
+        }
+        Ok(m)
+    }
+
+    /// Applies one `key=value` override.
+    pub fn apply_override(&mut self, kv: &str) -> Result<()> {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| CliError::bad("--set", kv, "key=value with a model parameter name"))?;
+        let x: f64 = v
+            .trim()
+            .parse()
+            .map_err(|_| CliError::bad(&format!("--set {}", k.trim()), v, "a number"))?;
+        self.set(k.trim(), x)
+    }
+
+    /// Sets one parameter by name, checking its range.
+    pub fn set(&mut self, key: &str, x: f64) -> Result<()> {
+        let doc = PARAMS.iter().find(|p| p.name == key).ok_or_else(|| {
+            let names: Vec<_> = PARAMS.iter().map(|p| p.name).collect();
+            CliError::Input(format!(
+                "unknown model parameter {key:?}: known are {}",
+                names.join(", ")
+            ))
+        })?;
+        let ok = x.is_finite()
+            && (if doc.open_min {
+                x > doc.min
+            } else {
+                x >= doc.min
+            })
+            && x <= doc.max;
+        if !ok {
+            let lo = if doc.open_min { "(" } else { "[" };
+            return Err(CliError::bad(
+                key,
+                x,
+                &format!("{lo}{}, {}] {}", doc.min, doc.max, doc.unit),
+            ));
+        }
+        *self
+            .slot(key)
+            .expect("every documented parameter has a slot") = x;
+        Ok(())
+    }
+
+    /// Reads one parameter by name.
+    pub fn get(&self, key: &str) -> Option<f64> {
+        let mut m = *self;
+        m.slot(key).map(|x| *x)
+    }
+
+    fn slot(&mut self, key: &str) -> Option<&mut f64> {
+        Some(match key {
+            "emod" => &mut self.emod,
+            "kratio" => &mut self.kratio,
+            "fric" => &mut self.fric,
+            "pb_emod" => &mut self.pb_emod,
+            "pb_kratio" => &mut self.pb_kratio,
+            "pb_rmul" => &mut self.pb_rmul,
+            "pb_ten" => &mut self.pb_ten,
+            "pb_coh" => &mut self.pb_coh,
+            "pb_fa" => &mut self.pb_fa,
+            "density" => &mut self.density,
+            "damping" => &mut self.damping,
+            _ => return None,
+        })
+    }
+
+    /// The model as a TOML document (usable with `--model`).
+    pub fn to_toml(&self) -> String {
+        let mut s = String::from("# dem model file: PFC parameter names; MPa, degrees, kg/m3\n");
+        for p in PARAMS {
+            s.push_str(&format!(
+                "{} = {:?}  # {}: {}\n",
+                p.name,
+                self.get(p.name).unwrap_or(f64::NAN),
+                p.unit,
+                p.meaning
+            ));
+        }
+        s
+    }
+
+    /// The kernel's law in precision `R` (SI units).
+    pub fn law<R: Real>(&self) -> BondedParticleLaw<R> {
+        let mpa = 1e6;
+        BondedParticleLaw::new(
+            LinearContact {
+                emod: R::of(self.emod * mpa),
+                kratio: R::of(self.kratio),
+                fric: R::of(self.fric),
+                dp_nratio: R::ZERO,
+            },
+            ParallelBond {
+                pb_emod: R::of(self.pb_emod * mpa),
+                pb_kratio: R::of(self.pb_kratio),
+                pb_rmul: R::of(self.pb_rmul),
+                pb_ten: R::of(self.pb_ten * mpa),
+                pb_coh: R::of(self.pb_coh * mpa),
+                pb_fa: R::of(self.pb_fa),
+            },
+            (),
+        )
+    }
+
+    /// Wall contact parameters for this material: PFC's ball-wall stiffness
+    /// `kn = 2 t emod` (r = L = r1), frictionless so platens do not add end constraint.
+    pub fn wall_params<R: Real>(&self, fric: f64) -> WallContactParams<R> {
+        let kn = 2.0 * THICKNESS * self.emod * 1e6;
+        WallContactParams {
+            kn: R::of(kn),
+            ks: R::of(kn / self.kratio),
+            fric: R::of(fric),
+        }
+    }
+}
+
+/// Builds the model from `--material`, `--model FILE` and `--set` overrides, in that order.
+pub fn resolve(
+    material: Option<&str>,
+    model_file: Option<&std::path::Path>,
+    sets: &[String],
+) -> Result<Model> {
+    let mut m = Model::preset(material.unwrap_or(DEFAULT_MATERIAL))?;
+    if let Some(p) = model_file {
+        let text = std::fs::read_to_string(p)
+            .map_err(|e| CliError::Input(format!("--model {}: cannot read: {e}", p.display())))?;
+        m = Model::from_toml(&text, m, &format!("--model {}", p.display()))?;
+    }
+    for s in sets {
+        m.apply_override(s)?;
+    }
+    Ok(m)
+}

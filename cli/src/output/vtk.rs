@@ -1,0 +1,442 @@
+//! VTK XML PolyData snapshots (`.vtp`, ASCII) of a 2D disk assembly and the `.pvd` collection
+//! that strings them into a time series, so a run opens in ParaView the way DEM users expect:
+//! disks as points (glyph them by `radius`), bonds as lines coloured by `bond_kind`.
+//!
+//! Written directly rather than through a crate such as `vtkio`: the format needed here is a
+//! few fixed elements, and the XML is shorter than the glue to a general VTK model would be.
+//!
+//! Numbers are written in shortest round-trip form, so a snapshot reloads bit for bit. A disk
+//! with any non-finite field is left out (ParaView would show it at an absurd place or break
+//! the colour range), and so is every bond that touches a left-out or non-existent disk.
+
+use std::fmt::Write;
+
+/// One disk of a snapshot, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SnapshotDisk {
+    /// Centre x (m).
+    pub x: f64,
+    /// Centre y (m).
+    pub y: f64,
+    /// Radius (m).
+    pub r: f64,
+    /// Velocity x (m/s).
+    pub vx: f64,
+    /// Velocity y (m/s).
+    pub vy: f64,
+    /// Rotation angle (rad).
+    pub rot: f64,
+    /// Angular velocity (rad/s).
+    pub spin: f64,
+}
+
+/// One bond between disks `i` and `j` (indices into the disk slice).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SnapshotBond {
+    /// Index of the first disk.
+    pub i: u32,
+    /// Index of the second disk.
+    pub j: u32,
+    /// 1 intact, 2 broken in tension, 3 broken in shear; other values are written as given.
+    pub kind: u8,
+}
+
+/// Kind written for the vertex cells: a PolyData's cell data covers the verts and the lines
+/// together (verts first), so every disk's vertex cell gets this value, and thresholding
+/// `bond_kind` at 1 or more keeps the bonds alone.
+pub const VERT_KIND: u8 = 0;
+
+/// Renders one snapshot as a complete `.vtp` file at simulation time `time` (s).
+///
+/// Points are the disk centres (z = 0), each also a vertex cell, with point data `radius`,
+/// `velocity` (3 components, z = 0), `rotation` and `spin`; bonds are line cells between the
+/// two centres. Cell data `bond_kind` is [`VERT_KIND`] for the vertex cells, then the bond
+/// kinds. `time` is stored as the `TimeValue` field (left out when not finite).
+pub fn vtp(disks: &[SnapshotDisk], bonds: &[SnapshotBond], time: f64) -> String {
+    let mut new_index = vec![usize::MAX; disks.len()];
+    let mut kept: Vec<&SnapshotDisk> = Vec::with_capacity(disks.len());
+    for (k, d) in disks.iter().enumerate() {
+        let fields = [d.x, d.y, d.r, d.vx, d.vy, d.rot, d.spin];
+        if fields.iter().all(|v| v.is_finite()) {
+            new_index[k] = kept.len();
+            kept.push(d);
+        }
+    }
+    let lookup = |i: u32| {
+        new_index
+            .get(i as usize)
+            .copied()
+            .filter(|&k| k != usize::MAX)
+    };
+    let lines: Vec<(usize, usize, u8)> = bonds
+        .iter()
+        .filter_map(|b| Some((lookup(b.i)?, lookup(b.j)?, b.kind)))
+        .collect();
+
+    let mut s = String::with_capacity(200 + kept.len() * 160 + lines.len() * 24);
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    s.push_str("<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+    s.push_str("  <PolyData>\n");
+    if time.is_finite() {
+        s.push_str("    <FieldData>\n");
+        s.push_str(
+            "      <DataArray type=\"Float64\" Name=\"TimeValue\" NumberOfTuples=\"1\" format=\"ascii\">",
+        );
+        push_num(&mut s, time);
+        s.push_str("</DataArray>\n");
+        s.push_str("    </FieldData>\n");
+    }
+    let _ = writeln!(
+        s,
+        "    <Piece NumberOfPoints=\"{n}\" NumberOfVerts=\"{n}\" NumberOfLines=\"{m}\" \
+         NumberOfStrips=\"0\" NumberOfPolys=\"0\">",
+        n = kept.len(),
+        m = lines.len()
+    );
+
+    s.push_str("      <PointData Scalars=\"radius\" Vectors=\"velocity\">\n");
+    float_array(&mut s, "radius", kept.iter().map(|d| [d.r]));
+    float_array(&mut s, "velocity", kept.iter().map(|d| [d.vx, d.vy, 0.0]));
+    float_array(&mut s, "rotation", kept.iter().map(|d| [d.rot]));
+    float_array(&mut s, "spin", kept.iter().map(|d| [d.spin]));
+    s.push_str("      </PointData>\n");
+
+    s.push_str("      <CellData Scalars=\"bond_kind\">\n");
+    open_array(&mut s, "UInt8", "bond_kind", 1);
+    let kinds = (0..kept.len())
+        .map(|_| VERT_KIND)
+        .chain(lines.iter().map(|l| l.2));
+    push_rows(&mut s, kinds, 32, |s, k| {
+        let _ = write!(s, "{k}");
+    });
+    close_array(&mut s);
+    s.push_str("      </CellData>\n");
+
+    s.push_str("      <Points>\n");
+    float_array(&mut s, "Points", kept.iter().map(|d| [d.x, d.y, 0.0]));
+    s.push_str("      </Points>\n");
+
+    s.push_str("      <Verts>\n");
+    int_array(&mut s, "connectivity", 0..kept.len());
+    int_array(&mut s, "offsets", 1..=kept.len());
+    s.push_str("      </Verts>\n");
+
+    s.push_str("      <Lines>\n");
+    int_array(
+        &mut s,
+        "connectivity",
+        lines.iter().flat_map(|l| [l.0, l.1]),
+    );
+    int_array(&mut s, "offsets", (1..=lines.len()).map(|k| 2 * k));
+    s.push_str("      </Lines>\n");
+
+    s.push_str("    </Piece>\n");
+    s.push_str("  </PolyData>\n");
+    s.push_str("</VTKFile>\n");
+    s
+}
+
+/// Renders the `.pvd` collection of a time series: one `DataSet` per `(time, file)` entry,
+/// the file name relative to the `.pvd` itself. Entries with a non-finite time are left out.
+pub fn pvd(entries: &[(f64, String)]) -> String {
+    let mut s = String::with_capacity(160 + entries.len() * 80);
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    s.push_str("<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+    s.push_str("  <Collection>\n");
+    for (time, file) in entries {
+        if !time.is_finite() {
+            continue;
+        }
+        s.push_str("    <DataSet timestep=\"");
+        push_num(&mut s, *time);
+        s.push_str("\" group=\"\" part=\"0\" file=\"");
+        push_escaped(&mut s, file);
+        s.push_str("\"/>\n");
+    }
+    s.push_str("  </Collection>\n");
+    s.push_str("</VTKFile>\n");
+    s
+}
+
+/// Shortest round-trip text of a finite `v`; exponent form outside the range where plain
+/// decimals stay short, since `{}` writes 1e-20 with twenty zeros.
+fn push_num(s: &mut String, v: f64) {
+    let a = v.abs();
+    let _ = if v == 0.0 {
+        write!(s, "0")
+    } else if (1e-5..1e15).contains(&a) {
+        write!(s, "{v}")
+    } else {
+        write!(s, "{v:e}")
+    };
+}
+
+fn open_array(s: &mut String, ty: &str, name: &str, components: usize) {
+    let _ = write!(s, "        <DataArray type=\"{ty}\" Name=\"{name}\"");
+    if components > 1 {
+        let _ = write!(s, " NumberOfComponents=\"{components}\"");
+    }
+    s.push_str(" format=\"ascii\">\n");
+}
+
+fn close_array(s: &mut String) {
+    s.push_str("        </DataArray>\n");
+}
+
+/// Writes the values `per_row` to a line, so that big arrays stay readable in an editor.
+fn push_rows<T>(
+    s: &mut String,
+    values: impl Iterator<Item = T>,
+    per_row: usize,
+    mut put: impl FnMut(&mut String, T),
+) {
+    let mut col = 0;
+    for v in values {
+        if col == 0 {
+            s.push_str("          ");
+        } else {
+            s.push(' ');
+        }
+        put(s, v);
+        col += 1;
+        if col == per_row {
+            s.push('\n');
+            col = 0;
+        }
+    }
+    if col != 0 {
+        s.push('\n');
+    }
+}
+
+/// One tuple of `N` components a line.
+fn float_array<const N: usize>(s: &mut String, name: &str, tuples: impl Iterator<Item = [f64; N]>) {
+    open_array(s, "Float64", name, N);
+    let rows = if N == 1 { 8 } else { 1 };
+    push_rows(s, tuples, rows, |s, t| {
+        for (c, v) in t.iter().enumerate() {
+            if c > 0 {
+                s.push(' ');
+            }
+            push_num(s, *v);
+        }
+    });
+    close_array(s);
+}
+
+fn int_array(s: &mut String, name: &str, values: impl Iterator<Item = usize>) {
+    open_array(s, "Int64", name, 1);
+    push_rows(s, values, 16, |s, v| {
+        let _ = write!(s, "{v}");
+    });
+    close_array(s);
+}
+
+fn push_escaped(s: &mut String, text: &str) {
+    for c in text.chars() {
+        match c {
+            '&' => s.push_str("&amp;"),
+            '<' => s.push_str("&lt;"),
+            '>' => s.push_str("&gt;"),
+            '"' => s.push_str("&quot;"),
+            '\'' => s.push_str("&apos;"),
+            // Not representable in XML 1.0 even as references.
+            '\u{0}'..='\u{1f}' | '\u{7f}' => s.push('_'),
+            '\u{fffe}' | '\u{ffff}' => s.push('_'),
+            c => s.push(c),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn disk(x: f64, y: f64) -> SnapshotDisk {
+        SnapshotDisk {
+            x,
+            y,
+            r: 0.5e-3,
+            vx: 0.1,
+            vy: -0.2,
+            rot: 0.3,
+            spin: 4.0,
+        }
+    }
+
+    fn parse(text: &str) -> roxmltree::Document<'_> {
+        let doc = roxmltree::Document::parse(text).expect("well-formed XML");
+        let lower = text.to_ascii_lowercase();
+        assert!(!lower.contains("nan") && !lower.contains("inf"), "{text}");
+        doc
+    }
+
+    fn array(doc: &roxmltree::Document, parent: &str, name: &str) -> Vec<f64> {
+        let node = doc
+            .descendants()
+            .filter(|n| n.has_tag_name(parent))
+            .flat_map(|p| p.children())
+            .find(|n| n.has_tag_name("DataArray") && n.attribute("Name") == Some(name))
+            .unwrap_or_else(|| panic!("no {parent}/{name}"));
+        node.text()
+            .unwrap_or("")
+            .split_whitespace()
+            .map(|t| t.parse().unwrap())
+            .collect()
+    }
+
+    fn piece_attr(doc: &roxmltree::Document, attr: &str) -> usize {
+        doc.descendants()
+            .find(|n| n.has_tag_name("Piece"))
+            .and_then(|n| n.attribute(attr))
+            .unwrap()
+            .parse()
+            .unwrap()
+    }
+
+    #[test]
+    fn snapshot_has_points_verts_lines_and_data() {
+        let disks = [disk(0.0, 0.0), disk(1e-3, 0.0), disk(0.5e-3, 0.866e-3)];
+        let bonds = [
+            SnapshotBond {
+                i: 0,
+                j: 1,
+                kind: 1,
+            },
+            SnapshotBond {
+                i: 1,
+                j: 2,
+                kind: 2,
+            },
+            SnapshotBond {
+                i: 2,
+                j: 0,
+                kind: 3,
+            },
+            SnapshotBond {
+                i: 0,
+                j: 2,
+                kind: 1,
+            },
+        ];
+        let text = vtp(&disks, &bonds, 0.125);
+        assert!(text
+            .contains("<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">"));
+        let doc = parse(&text);
+        assert_eq!(piece_attr(&doc, "NumberOfPoints"), disks.len());
+        assert_eq!(piece_attr(&doc, "NumberOfVerts"), disks.len());
+        assert_eq!(piece_attr(&doc, "NumberOfLines"), bonds.len());
+
+        assert_eq!(array(&doc, "Points", "Points").len(), 3 * disks.len());
+        assert_eq!(array(&doc, "PointData", "radius"), vec![0.5e-3; 3]);
+        assert_eq!(array(&doc, "PointData", "velocity")[..3], [0.1, -0.2, 0.0]);
+        assert_eq!(array(&doc, "PointData", "rotation").len(), 3);
+        assert_eq!(array(&doc, "PointData", "spin").len(), 3);
+        assert_eq!(
+            array(&doc, "CellData", "bond_kind"),
+            vec![0.0, 0.0, 0.0, 1.0, 2.0, 3.0, 1.0]
+        );
+        assert_eq!(array(&doc, "Verts", "offsets"), vec![1.0, 2.0, 3.0]);
+        assert_eq!(
+            array(&doc, "Lines", "connectivity"),
+            vec![0.0, 1.0, 1.0, 2.0, 2.0, 0.0, 0.0, 2.0]
+        );
+        assert_eq!(array(&doc, "Lines", "offsets"), vec![2.0, 4.0, 6.0, 8.0]);
+        assert_eq!(array(&doc, "FieldData", "TimeValue"), vec![0.125]);
+    }
+
+    #[test]
+    fn numbers_round_trip_exactly() {
+        let v = [
+            0.1 + 0.2,
+            1.0 / 3.0,
+            -2.5e-9,
+            7.0e20,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+        ];
+        let disks: Vec<SnapshotDisk> = v.iter().map(|&x| disk(x, -x)).collect();
+        let doc_text = vtp(&disks, &[], 0.0);
+        let doc = parse(&doc_text);
+        let pts = array(&doc, "Points", "Points");
+        for (k, &x) in v.iter().enumerate() {
+            assert_eq!(pts[3 * k], x);
+            assert_eq!(pts[3 * k + 1], -x);
+        }
+    }
+
+    #[test]
+    fn non_finite_disks_and_dangling_bonds_are_dropped() {
+        let mut bad = disk(1.0, 1.0);
+        bad.spin = f64::NAN;
+        let mut worse = disk(f64::INFINITY, 0.0);
+        worse.r = f64::NEG_INFINITY;
+        let disks = [disk(0.0, 0.0), bad, disk(2.0, 0.0), worse];
+        let bonds = [
+            SnapshotBond {
+                i: 0,
+                j: 1,
+                kind: 1,
+            },
+            SnapshotBond {
+                i: 0,
+                j: 2,
+                kind: 2,
+            },
+            SnapshotBond {
+                i: 2,
+                j: 99,
+                kind: 3,
+            },
+            SnapshotBond {
+                i: u32::MAX,
+                j: 0,
+                kind: 3,
+            },
+        ];
+        let text = vtp(&disks, &bonds, f64::NAN);
+        let doc = parse(&text);
+        assert_eq!(piece_attr(&doc, "NumberOfPoints"), 2);
+        assert_eq!(piece_attr(&doc, "NumberOfLines"), 1);
+        assert_eq!(array(&doc, "Lines", "connectivity"), vec![0.0, 1.0]);
+        assert_eq!(array(&doc, "CellData", "bond_kind"), vec![0.0, 0.0, 2.0]);
+        assert!(!text.contains("TimeValue"));
+    }
+
+    #[test]
+    fn empty_snapshot_is_valid() {
+        let text = vtp(&[], &[], 0.0);
+        let doc = parse(&text);
+        assert_eq!(piece_attr(&doc, "NumberOfPoints"), 0);
+        assert_eq!(piece_attr(&doc, "NumberOfLines"), 0);
+    }
+
+    #[test]
+    fn collection_lists_finite_entries() {
+        let entries = vec![
+            (0.0, "snap_0000.vtp".to_string()),
+            (f64::INFINITY, "skip.vtp".to_string()),
+            (1.5e-3, "a&b \"c\".vtp".to_string()),
+        ];
+        let text = pvd(&entries);
+        let doc = parse(&text);
+        let sets: Vec<(f64, String)> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("DataSet"))
+            .map(|n| {
+                (
+                    n.attribute("timestep").unwrap().parse().unwrap(),
+                    n.attribute("file").unwrap().to_string(),
+                )
+            })
+            .collect();
+        assert_eq!(
+            sets,
+            vec![
+                (0.0, "snap_0000.vtp".to_string()),
+                (1.5e-3, "a&b \"c\".vtp".to_string())
+            ]
+        );
+        parse(&pvd(&[]));
+    }
+}

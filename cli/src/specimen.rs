@@ -1,0 +1,286 @@
+//! The specimen file: a packed assembly of disks that every test command can load.
+//!
+//! Format (text, UTF-8; docs/specimen-format.md):
+//! ```text
+//! # dem specimen v1
+//! shape = rectangle          # or annulus
+//! width_mm = 63.5            # rectangle: the vessel the disks were packed in
+//! height_mm = 127
+//! seed = 1
+//! rmin_mm = 0.225
+//! rratio = 1.66
+//! porosity = 0.1603          # achieved (void area over vessel area)
+//! emod_mpa = 1000            # contact modulus used during genesis (sets the locked-in overlaps)
+//! disks = 23814
+//! x_mm y_mm r_mm             # then one line per disk
+//! 0.41234 0.38812 0.29100
+//! ```
+//! Coordinates are in mm with the vessel's lower-left corner at the origin (for an annulus,
+//! the centre at the origin, with `outer_mm` and `inner_mm` diameters instead of width and
+//! height). Values are written with Rust's shortest round-trip formatting, so a specimen read
+//! back is bit-identical to the one written.
+
+use crate::error::{CliError, Result};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The outline the disks were packed in.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Shape {
+    /// A `width x height` rectangle with its lower-left corner at the origin, m.
+    Rectangle {
+        /// m
+        width: f64,
+        /// m
+        height: f64,
+    },
+    /// An annulus centred on the origin, diameters in m.
+    Annulus {
+        /// Outer diameter, m.
+        outer: f64,
+        /// Inner (borehole) diameter, m.
+        inner: f64,
+    },
+}
+
+/// A packed specimen (SI inside: metres).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Specimen {
+    /// Outline.
+    pub shape: Shape,
+    /// Packing seed.
+    pub seed: u64,
+    /// Minimum radius requested, m.
+    pub rmin: f64,
+    /// Rmax / Rmin.
+    pub rratio: f64,
+    /// Achieved porosity.
+    pub porosity: f64,
+    /// Contact modulus used during genesis, Pa.
+    pub emod: f64,
+    /// Disks as `(x, y, r)`, m.
+    pub disks: Vec<[f64; 3]>,
+}
+
+/// Most disks a specimen file may hold (a guard against absurd files before any work).
+pub const MAX_DISKS: usize = 2_000_000;
+
+impl Specimen {
+    /// Area of the outline, m^2.
+    pub fn area(&self) -> f64 {
+        match self.shape {
+            Shape::Rectangle { width, height } => width * height,
+            Shape::Annulus { outer, inner } => {
+                std::f64::consts::PI / 4.0 * (outer * outer - inner * inner)
+            }
+        }
+    }
+
+    /// The file text.
+    pub fn to_text(&self) -> String {
+        let mut s = String::with_capacity(40 * self.disks.len() + 400);
+        s.push_str("# dem specimen v1\n");
+        match self.shape {
+            Shape::Rectangle { width, height } => {
+                let _ = writeln!(
+                    s,
+                    "shape = rectangle\nwidth_mm = {}\nheight_mm = {}",
+                    width * 1e3,
+                    height * 1e3
+                );
+            }
+            Shape::Annulus { outer, inner } => {
+                let _ = writeln!(
+                    s,
+                    "shape = annulus\nouter_mm = {}\ninner_mm = {}",
+                    outer * 1e3,
+                    inner * 1e3
+                );
+            }
+        }
+        let _ = writeln!(
+            s,
+            "seed = {}\nrmin_mm = {}\nrratio = {}\nporosity = {}\nemod_mpa = {}\ndisks = {}\nx_mm y_mm r_mm",
+            self.seed,
+            self.rmin * 1e3,
+            self.rratio,
+            self.porosity,
+            self.emod / 1e6,
+            self.disks.len()
+        );
+        for d in &self.disks {
+            let _ = writeln!(s, "{} {} {}", d[0] * 1e3, d[1] * 1e3, d[2] * 1e3);
+        }
+        s
+    }
+
+    /// Parses a specimen file; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Specimen> {
+        let bad = |line: usize, what: String| CliError::Input(format!("{origin}:{line}: {what}"));
+        let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
+        match lines.next() {
+            Some((_, l)) if l.trim() == "# dem specimen v1" => {}
+            _ => {
+                return Err(bad(
+                    1,
+                    "not a dem specimen file (first line must be `# dem specimen v1`)".into(),
+                ))
+            }
+        }
+        let mut kv = std::collections::HashMap::new();
+        let mut header_end = 0;
+        for (n, l) in lines.by_ref() {
+            let l = l.split('#').next().unwrap_or("").trim();
+            if l.is_empty() {
+                continue;
+            }
+            if l == "x_mm y_mm r_mm" {
+                header_end = n;
+                break;
+            }
+            let (k, v) = l
+                .split_once('=')
+                .ok_or_else(|| bad(n, format!("expected key = value, found {l:?}")))?;
+            if kv
+                .insert(k.trim().to_string(), (n, v.trim().to_string()))
+                .is_some()
+            {
+                return Err(bad(n, format!("duplicated key {:?}", k.trim())));
+            }
+        }
+        if header_end == 0 {
+            return Err(bad(
+                1,
+                "missing the `x_mm y_mm r_mm` line that starts the disk list".into(),
+            ));
+        }
+        let num = |k: &str, lo: f64, hi: f64| -> Result<f64> {
+            let (n, v) = kv
+                .get(k)
+                .ok_or_else(|| bad(1, format!("missing key {k}")))?;
+            let x: f64 = v
+                .parse()
+                .map_err(|_| bad(*n, format!("{k} = {v:?} is not a number")))?;
+            if !(x.is_finite() && x > lo && x <= hi) {
+                return Err(bad(*n, format!("{k} = {x}: accepted ({lo}, {hi}]")));
+            }
+            Ok(x)
+        };
+        let shape = match kv.get("shape").map(|(_, v)| v.as_str()) {
+            Some("rectangle") => Shape::Rectangle {
+                width: num("width_mm", 0.0, 1e5)? * 1e-3,
+                height: num("height_mm", 0.0, 1e5)? * 1e-3,
+            },
+            Some("annulus") => {
+                let outer = num("outer_mm", 0.0, 1e5)? * 1e-3;
+                let inner = num("inner_mm", 0.0, 1e5)? * 1e-3;
+                if inner >= outer {
+                    return Err(bad(
+                        1,
+                        format!(
+                            "inner_mm = {} must be smaller than outer_mm = {}",
+                            inner * 1e3,
+                            outer * 1e3
+                        ),
+                    ));
+                }
+                Shape::Annulus { outer, inner }
+            }
+            Some(other) => {
+                return Err(bad(
+                    1,
+                    format!("shape = {other:?}: accepted rectangle, annulus"),
+                ))
+            }
+            None => return Err(bad(1, "missing key shape".into())),
+        };
+        let count = num("disks", 0.0, MAX_DISKS as f64)?;
+        if count.fract() != 0.0 {
+            return Err(bad(1, format!("disks = {count} must be a whole number")));
+        }
+        let count = count as usize;
+        let seed = num("seed", -1.0, u64::MAX as f64)? as u64;
+        let mut disks = Vec::with_capacity(count);
+        for (n, l) in lines {
+            let l = l.trim();
+            if l.is_empty() || l.starts_with('#') {
+                continue;
+            }
+            let mut it = l.split_ascii_whitespace();
+            let mut v = [0.0; 3];
+            for (k, name) in ["x_mm", "y_mm", "r_mm"].iter().enumerate() {
+                let s = it.next().ok_or_else(|| {
+                    bad(
+                        n,
+                        format!("expected 3 numbers (x_mm y_mm r_mm), found {l:?}"),
+                    )
+                })?;
+                let x: f64 = s
+                    .parse()
+                    .map_err(|_| bad(n, format!("{name} = {s:?} is not a number")))?;
+                if !x.is_finite() {
+                    return Err(bad(n, format!("{name} = {s}: must be finite")));
+                }
+                v[k] = x * 1e-3;
+            }
+            if it.next().is_some() {
+                return Err(bad(
+                    n,
+                    format!("expected 3 numbers (x_mm y_mm r_mm), found {l:?}"),
+                ));
+            }
+            if v[2] <= 0.0 {
+                return Err(bad(n, format!("r_mm = {}: accepted > 0", v[2] * 1e3)));
+            }
+            if disks.len() == count {
+                return Err(bad(
+                    n,
+                    format!("more disks than the header's disks = {count}"),
+                ));
+            }
+            disks.push(v);
+        }
+        if disks.len() != count {
+            return Err(bad(
+                header_end,
+                format!(
+                    "the header says disks = {count} but the file holds {}",
+                    disks.len()
+                ),
+            ));
+        }
+        Ok(Specimen {
+            shape,
+            seed,
+            rmin: num("rmin_mm", 0.0, 1e5)? * 1e-3,
+            rratio: num("rratio", 0.0, 100.0)?,
+            porosity: num("porosity", -1.0, 1.0)?,
+            emod: num("emod_mpa", 0.0, 1e9)? * 1e6,
+            disks,
+        })
+    }
+
+    /// Reads a specimen file.
+    pub fn load(path: &Path) -> Result<Specimen> {
+        let meta = std::fs::metadata(path).map_err(|e| {
+            CliError::Input(format!("--specimen {}: cannot read: {e}", path.display()))
+        })?;
+        if meta.len() > 200 * MAX_DISKS as u64 {
+            return Err(CliError::Input(format!(
+                "--specimen {}: {} bytes is larger than any specimen of at most {MAX_DISKS} disks",
+                path.display(),
+                meta.len()
+            )));
+        }
+        let bytes = std::fs::read(path).map_err(|e| {
+            CliError::Input(format!("--specimen {}: cannot read: {e}", path.display()))
+        })?;
+        let text = String::from_utf8(bytes).map_err(|_| {
+            CliError::Input(format!(
+                "--specimen {}: not a text file (invalid UTF-8)",
+                path.display()
+            ))
+        })?;
+        Specimen::parse(&text, &format!("--specimen {}", path.display()))
+    }
+}
