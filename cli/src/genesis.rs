@@ -176,7 +176,6 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
             emod: cfg.emod,
             kratio: cfg.kratio,
             fric: 0.0,
-            dp_nratio: 0.0,
         },
         ParallelBond {
             pb_emod: cfg.emod,
@@ -211,11 +210,27 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
         ))?;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-    let mut finals = Vec::with_capacity(n);
+    let mut placed = Specimen {
+        shape: Shape::Rectangle {
+            width: wd,
+            height: ht,
+        },
+        seed: cfg.seed,
+        rmin: cfg.rmin,
+        rratio: cfg.rratio,
+        porosity: cfg.porosity,
+        emod: cfg.emod,
+        disks: Vec::with_capacity(n),
+    };
     for _ in 0..n {
         let r = cfg.rmin + (rmax - cfg.rmin) * rng.random::<f64>();
         let x = r + (wd - 2.0 * r) * rng.random::<f64>();
         let y = r + (ht - 2.0 * r) * rng.random::<f64>();
+        placed.disks.push([x, y, r]);
+    }
+    placed.sort_spatially();
+    let mut finals = Vec::with_capacity(n);
+    for &[x, y, r] in &placed.disks {
         w.add_disk(Disk::new(point::<f64>(x, y), r, cfg.density))?;
         finals.push(r);
     }

@@ -347,7 +347,6 @@ impl Model {
                 emod: R::of(self.emod * mpa),
                 kratio: R::of(self.kratio),
                 fric: R::of(self.fric),
-                dp_nratio: R::ZERO,
             },
             ParallelBond {
                 pb_emod: R::of(self.pb_emod * mpa),

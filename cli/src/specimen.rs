@@ -62,6 +62,16 @@ pub struct Specimen {
     pub disks: Vec<[f64; 3]>,
 }
 
+/// Spreads the 16 bits of `v` over the even bits of a u64.
+fn interleave(v: u32) -> u64 {
+    let mut x = v as u64 & 0xffff;
+    x = (x | (x << 8)) & 0x00ff_00ff;
+    x = (x | (x << 4)) & 0x0f0f_0f0f;
+    x = (x | (x << 2)) & 0x3333_3333;
+    x = (x | (x << 1)) & 0x5555_5555;
+    x
+}
+
 /// Most disks a specimen file may hold (a guard against absurd files before any work).
 pub const MAX_DISKS: usize = 2_000_000;
 
@@ -74,6 +84,28 @@ impl Specimen {
                 std::f64::consts::PI / 4.0 * (outer * outer - inner * inner)
             }
         }
+    }
+
+    /// Reorders the disks along a Z-order (Morton) curve, so that disks close in space are
+    /// close in memory: the contact kernel then finds both disks of a pair in cache. A pure
+    /// permutation, deterministic, done before any contact exists.
+    pub fn sort_spatially(&mut self) {
+        if self.disks.is_empty() {
+            return;
+        }
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+        for d in &self.disks {
+            x0 = x0.min(d[0]);
+            y0 = y0.min(d[1]);
+            x1 = x1.max(d[0]);
+            y1 = y1.max(d[1]);
+        }
+        let span = (x1 - x0).max(y1 - y0).max(f64::MIN_POSITIVE);
+        let key = |d: &[f64; 3]| {
+            let q = |v: f64, o: f64| (((v - o) / span * 65535.0) as u32).min(65535);
+            interleave(q(d[0], x0)) | (interleave(q(d[1], y0)) << 1)
+        };
+        self.disks.sort_by_key(|d| key(d));
     }
 
     /// The file text.

@@ -14,19 +14,21 @@ pub const THICKNESS: f64 = 1.0;
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(bound = ""))]
+#[repr(C)]
 pub struct Disk<R: Real> {
+    // The fields the contact kernel reads come first: 64 bytes in f64, one cache line.
     /// Centre (high part), m.
     pub pos: V2<R>,
     /// Centre (low part: the rounding error of `pos`), m.
     pub pos_lo: V2<R>,
     /// Velocity at the last half step, m/s.
     pub vel: V2<R>,
-    /// Rotation angle accumulated since creation, rad.
-    pub rot: R,
     /// Angular velocity at the last half step, rad/s (counter-clockwise positive).
     pub spin: R,
     /// Radius, m.
     pub radius: R,
+    /// Rotation angle accumulated since creation, rad.
+    pub rot: R,
     /// 1 / mass, 1/kg (0 for a disk held fixed).
     pub inv_mass: R,
     /// 1 / moment of inertia, 1/(kg m^2).

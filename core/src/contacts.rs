@@ -17,8 +17,8 @@ pub struct Contact<R: Real, H> {
     pub j: u32,
     /// The law's per-contact history.
     pub hist: H,
-    /// What the pair did at the last step (zero when apart).
-    pub out: Interaction<R>,
+    /// Ties the precision to the pair (forces live apart, in the world's interaction array).
+    pub _precision: core::marker::PhantomData<R>,
 }
 
 /// A disk-wall pair.
@@ -87,7 +87,7 @@ pub(crate) fn merge_disk<R: Real, L: ContactLaw<R>, B: Buffer<Contact<R, L::Hist
                     i,
                     j,
                     hist: L::History::default(),
-                    out: Interaction::default(),
+                    _precision: core::marker::PhantomData,
                 },
                 "contacts",
             )?;

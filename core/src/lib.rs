@@ -15,14 +15,14 @@
 //! use dem_core::storage::Fixed;
 //!
 //! // Two disks 1 mm in radius, approaching head-on at 0.1 m/s.
-//! let contact = LinearContact { emod: 1e8, kratio: 1.5, fric: 0.5, dp_nratio: 0.0 };
+//! let contact = LinearContact { emod: 1e8, kratio: 1.5, fric: 0.5 };
 //! let bond = ParallelBond { pb_emod: 1e8, pb_kratio: 1.5, pb_rmul: 1.0, pb_ten: 1e6, pb_coh: 1e6, pb_fa: 30.0 };
 //! let law = BondedParticleLaw::new(contact, bond, ());
 //! let mut w: World<f64, _, Fixed<8, 8>> = World::new(WorldConfig::new(1e-7, 1e-4), law, 8, 8).unwrap();
-//! let mut a = Disk::new(point(0.0, 0.0), 1e-3, 2650.0);
-//! let mut b = Disk::new(point(2.001e-3, 0.0), 1e-3, 2650.0);
-//! a.vel = point(0.05, 0.0);
-//! b.vel = point(-0.05, 0.0);
+//! let mut a = Disk::new(point::<f64>(0.0, 0.0), 1e-3, 2650.0);
+//! let mut b = Disk::new(point::<f64>(2.001e-3, 0.0), 1e-3, 2650.0);
+//! a.vel = point::<f64>(0.05, 0.0);
+//! b.vel = point::<f64>(-0.05, 0.0);
 //! w.add_disk(a).unwrap();
 //! w.add_disk(b).unwrap();
 //! w.config.damping = 0.0;

@@ -84,9 +84,9 @@ pub fn stress<R: Real, L: ContactLaw<R>, S: Storage>(
 ) -> [f64; 3] {
     let (mut xx, mut yy, mut xy) = (0.0, 0.0, 0.0);
     let disks = w.disks();
-    for c in w.contacts() {
+    for (c, o) in w.contacts().iter().zip(w.interactions()) {
         let l = branch(&disks[c.i as usize], &disks[c.j as usize]);
-        let f = c.out.force;
+        let f = o.force;
         // f is the force on i and l points from i to j: a compressive pair gives f . l < 0.
         xx -= (f.x() * l.x()).f64();
         yy -= (f.y() * l.y()).f64();

@@ -61,6 +61,7 @@ pub struct World<R: Real, L: ContactLaw<R>, S: Storage> {
     adj_start: S::Particles<u32>,
     grid: Grid<R, S>,
     contacts: S::Contacts<Contact<R, L::History>>,
+    outs: S::Contacts<Interaction<R>>,
     spare: S::Contacts<Contact<R, L::History>>,
     adj: S::Contacts<[u32; 2]>,
     wall_contacts: S::Contacts<WallContact<R>>,
@@ -88,7 +89,9 @@ fn reduced_mass<R: Real>(inv_mass_sum: R) -> R {
 
 /// Relative kinematics of disks `a` (as `i`) and `b` (as `j`) at centre distance `d` along `l`.
 #[inline(always)]
-fn kinematics<R: Real>(a: &Disk<R>, b: &Disk<R>, l: V2<R>, d: R) -> Kinematics<R> {
+/// `mass` says whether to compute the reduced mass; callers pass a law's associated constant,
+/// so the test folds away.
+fn kinematics<R: Real>(a: &Disk<R>, b: &Disk<R>, l: V2<R>, d: R, mass: bool) -> Kinematics<R> {
     let n = l / d;
     let t = n.perp();
     let dv = b.vel - a.vel;
@@ -100,7 +103,11 @@ fn kinematics<R: Real>(a: &Disk<R>, b: &Disk<R>, l: V2<R>, d: R) -> Kinematics<R
         vn: dv.dot(n),
         vs: dv.dot(t) - (a.spin * a.radius + b.spin * b.radius),
         dspin: b.spin - a.spin,
-        m_eff: reduced_mass(a.inv_mass + b.inv_mass),
+        m_eff: if mass {
+            reduced_mass(a.inv_mass + b.inv_mass)
+        } else {
+            R::ZERO
+        },
     }
 }
 
@@ -136,6 +143,7 @@ fn contact_kernel<R: Real, L: ContactLaw<R>>(
     law: &L,
     disks: &[Disk<R>],
     c: &mut Contact<R, L::History>,
+    out: &mut Interaction<R>,
     dt: R,
 ) {
     let a = &disks[c.i as usize];
@@ -145,37 +153,34 @@ fn contact_kernel<R: Real, L: ContactLaw<R>>(
     let rs = a.radius + b.radius;
     if d2 >= rs * rs && !L::cohesive(&c.hist) {
         L::separated(&mut c.hist);
-        c.out = zero();
+        *out = zero();
         return;
     }
-    let k = kinematics(a, b, l, d2.sqrt());
-    c.out = law.interact(&k, &mut c.hist, dt);
+    let k = kinematics(a, b, l, d2.sqrt(), L::USES_REDUCED_MASS);
+    *out = law.interact(&k, &mut c.hist, dt);
 }
 
 /// Gathers disk `i`'s forces in adjacency order and integrates it; returns its squared
 /// displacement since the last rebuild.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn disk_kernel<R: Real, H>(
+fn disk_kernel<R: Real>(
     d: &mut Disk<R>,
     load: &mut Load<R>,
     refpos: V2<R>,
     adj: &[u32],
-    contacts: &[Contact<R, H>],
+    outs: &[Interaction<R>],
     alpha: R,
     dt: R,
 ) -> R {
     let mut f = load.force + d.applied;
     let mut m = load.torque;
     for &e in adj {
-        let o: &Interaction<R> = &contacts[(e >> 1) as usize].out;
-        if e & 1 == 0 {
-            f += o.force;
-            m += o.torque_i;
-        } else {
-            f -= o.force;
-            m += o.torque_j;
-        }
+        let o = &outs[(e >> 1) as usize];
+        // Branch-free: which side of the pair this disk is on is data, not control flow.
+        let side = (e & 1) as usize;
+        f += o.force * [R::ONE, -R::ONE][side];
+        m += [o.torque_i, o.torque_j][side];
     }
     *load = Load::default();
     advance(d, f, m, alpha, dt);
@@ -199,6 +204,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             adj_start: S::particles(max_disks)?,
             grid: Grid::new(max_disks)?,
             contacts: S::contacts(max_contacts)?,
+            outs: S::contacts(max_contacts)?,
             spare: S::contacts(max_contacts)?,
             adj: S::contacts(max_contacts)?,
             wall_contacts: S::contacts(max_contacts)?,
@@ -278,6 +284,12 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         &mut self.contacts
     }
 
+    /// What each disk-disk contact did at the last step, in the order of [`World::contacts`].
+    #[inline]
+    pub fn interactions(&self) -> &[Interaction<R>] {
+        &self.outs
+    }
+
     /// Disk-wall contacts.
     #[inline]
     pub fn wall_contacts(&self) -> &[WallContact<R>] {
@@ -345,6 +357,11 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             merge_disk::<R, L, _>(i as u32, &self.contacts[start..p], &cands, &mut self.spare)?;
         }
         core::mem::swap(&mut self.contacts, &mut self.spare);
+        let nc = self.contacts.len();
+        self.outs.resize(nc, zero()).map_err(|e| CapacityError {
+            what: "contacts",
+            ..e
+        })?;
         self.build_adjacency()?;
         self.rebuild_walls()?;
         for (r, d) in self.refpos.iter_mut().zip(self.disks.iter()) {
@@ -452,23 +469,31 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         Ok(())
     }
 
+    // Kept out of line so profiles show the stages of a step apart.
+    #[inline(never)]
     fn contact_pass(&mut self) {
         let (law, disks, dt) = (&self.law, &self.disks[..], self.config.dt);
         #[cfg(feature = "std")]
         if self.parallel {
             use rayon::prelude::*;
-            self.contacts.par_chunks_mut(1024).for_each(|chunk| {
-                for c in chunk {
-                    contact_kernel(law, disks, c, dt);
-                }
-            });
+            const CHUNK: usize = 1024;
+            self.contacts
+                .par_chunks_mut(CHUNK)
+                .zip(self.outs.par_chunks_mut(CHUNK))
+                .for_each(|(cs, os)| {
+                    for (c, o) in cs.iter_mut().zip(os.iter_mut()) {
+                        contact_kernel(law, disks, c, o, dt);
+                    }
+                });
             return;
         }
-        for c in self.contacts.iter_mut() {
-            contact_kernel(law, disks, c, dt);
+        for (c, o) in self.contacts.iter_mut().zip(self.outs.iter_mut()) {
+            contact_kernel(law, disks, c, o, dt);
         }
     }
 
+    // Kept out of line so profiles show the stages of a step apart.
+    #[inline(never)]
     fn wall_pass(&mut self) {
         for w in self.walls.iter_mut() {
             w.force = V2::<R>::ZERO;
@@ -492,13 +517,15 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         }
     }
 
+    // Kept out of line so profiles show the stages of a step apart.
+    #[inline(never)]
     fn disk_pass(&mut self) -> R {
         let (alpha, dt) = (self.config.damping, self.config.dt);
         let n = self.disks.len();
         let total = self.adj.len() * 2;
         let adj_start = &self.adj_start[..];
         let flat = self.adj.as_flattened();
-        let contacts = &self.contacts[..];
+        let outs = &self.outs[..];
         let refpos = &self.refpos[..];
         let range = move |i: usize| {
             let s = adj_start[i] as usize;
@@ -522,7 +549,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
                     let mut m = R::ZERO;
                     for (k, (d, l)) in ds.iter_mut().zip(ls.iter_mut()).enumerate() {
                         let i = ci * CHUNK + k;
-                        m = m.max(disk_kernel(d, l, refpos[i], range(i), contacts, alpha, dt));
+                        m = m.max(disk_kernel(d, l, refpos[i], range(i), outs, alpha, dt));
                     }
                     m
                 })
@@ -530,7 +557,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         }
         let mut m = R::ZERO;
         for (i, (d, l)) in self.disks.iter_mut().zip(self.loads.iter_mut()).enumerate() {
-            m = m.max(disk_kernel(d, l, refpos[i], range(i), contacts, alpha, dt));
+            m = m.max(disk_kernel(d, l, refpos[i], range(i), outs, alpha, dt));
         }
         m
     }
@@ -552,7 +579,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             if d <= R::ZERO {
                 continue;
             }
-            let k = kinematics(a, b, l, d);
+            let k = kinematics(a, b, l, d, true);
             if k.gap >= R::ZERO && !L::cohesive(&c.hist) {
                 continue;
             }
@@ -593,7 +620,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         if d <= R::ZERO {
             return None;
         }
-        Some(kinematics(a, b, l, d))
+        Some(kinematics(a, b, l, d, true))
     }
 
     /// Installs bonds on every tracked pair whose gap is at most `gap_tol` (m). `seed` feeds

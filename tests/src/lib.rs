@@ -14,7 +14,6 @@ pub fn linear<R: Real>(emod: f64, fric: f64) -> LinearContact<R> {
         emod: R::of(emod),
         kratio: R::of(1.5),
         fric: R::of(fric),
-        dp_nratio: R::ZERO,
     }
 }
 

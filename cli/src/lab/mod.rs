@@ -12,6 +12,10 @@ use dem_core::prelude::*;
 /// The world every lab test runs: the bonded-particle law over heap storage.
 pub type LabWorld<R> = World<R, BondedParticleLaw<R>, Heap>;
 
+/// Verlet skin as a fraction of Rmin: pairs within it are tracked. Quasi-static tests move
+/// disks little, so a thin skin costs few rebuilds and saves checking far pairs every step.
+pub const SKIN: f64 = 0.15;
+
 /// Contacts reserved per disk: bonds (about 2 per disk), pairs within the skin, and margin.
 pub const CONTACTS_PER_DISK: usize = 6;
 
@@ -23,11 +27,14 @@ pub fn build_world<R: Real>(
     threads: usize,
     seed: u64,
 ) -> Result<LabWorld<R>> {
+    let mut sorted = spec.clone();
+    sorted.sort_spatially();
+    let spec = &sorted;
     let n = spec.disks.len();
     if n == 0 {
         return Err(CliError::Input("the specimen holds no disks".into()));
     }
-    let mut cfg = WorldConfig::new(R::of(1e-9), R::of(0.5 * spec.rmin));
+    let mut cfg = WorldConfig::new(R::of(1e-9), R::of(SKIN * spec.rmin));
     cfg.damping = R::of(model.damping);
     let mut w = LabWorld::<R>::new(cfg, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;
     w.parallel = threads > 1;

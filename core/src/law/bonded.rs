@@ -47,6 +47,8 @@ pub struct BondedParticleLaw<R: Real, E = ()> {
     /// Stage 4.
     pub effect: E,
     tan_fa: R,
+    inv_kratio: R,
+    inv_pb_kratio: R,
 }
 
 impl<R: Real, E: Effect<R>> BondedParticleLaw<R, E> {
@@ -57,6 +59,8 @@ impl<R: Real, E: Effect<R>> BondedParticleLaw<R, E> {
             bond,
             effect,
             tan_fa: bond.tan_fa(),
+            inv_kratio: R::ONE / contact.kratio,
+            inv_pb_kratio: R::ONE / bond.pb_kratio,
         }
     }
 }
@@ -64,9 +68,14 @@ impl<R: Real, E: Effect<R>> BondedParticleLaw<R, E> {
 impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
     type History = BondedHistory<R, E::State>;
 
+    const USES_REDUCED_MASS: bool = false;
+
     #[inline(always)]
     fn interact(&self, k: &Kinematics<R>, h: &mut Self::History, dt: R) -> Interaction<R> {
-        let (kn, ks) = self.contact.stiffness(k.ri, k.rj);
+        let inv_sum = R::ONE / (k.ri + k.rj);
+        let (kn, ks) = self
+            .contact
+            .stiffness_with(k.ri, k.rj, inv_sum, self.inv_kratio);
         let touching = k.gap < R::ZERO;
         let (normal, shear) = if touching {
             let normal = self.contact.normal(kn, k);
@@ -80,7 +89,9 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
         };
         let b = &mut h.bond;
         if b.status == BondStatus::Intact {
-            let s = self.bond.section(k.ri, k.rj);
+            let s = self
+                .bond
+                .section_with(k.ri, k.rj, inv_sum, self.inv_pb_kratio);
             self.bond.load(&s, k, b, dt);
             let st = self.bond.stress(&s, b);
             let status = self

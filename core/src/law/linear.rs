@@ -20,8 +20,6 @@ pub struct LinearContact<R: Real> {
     pub kratio: R,
     /// Friction coefficient.
     pub fric: R,
-    /// Normal viscous damping as a fraction of critical (PFC's `dp_nratio`), 0 by default.
-    pub dp_nratio: R,
 }
 
 impl<R: Real> LinearContact<R> {
@@ -32,13 +30,18 @@ impl<R: Real> LinearContact<R> {
         (kn, kn / self.kratio)
     }
 
-    /// Stage 1: the normal force (compression positive), N, including the dashpot.
+    /// Normal and shear stiffness from `1 / (ri + rj)` and `1 / kratio`, precomputed by the
+    /// caller so the hot loop does no division it can share.
+    #[inline(always)]
+    pub fn stiffness_with(&self, ri: R, rj: R, inv_sum: R, inv_kratio: R) -> (R, R) {
+        let kn = R::TWO * ri.min(rj) * R::of(THICKNESS) * self.emod * inv_sum;
+        (kn, kn * inv_kratio)
+    }
+
+    /// Stage 1: the normal force (compression positive), N; no tension.
     #[inline(always)]
     pub fn normal(&self, kn: R, k: &Kinematics<R>) -> R {
-        let elastic = -kn * k.gap;
-        let damping = -R::TWO * self.dp_nratio * (k.m_eff * kn).sqrt() * k.vn;
-        // No tension: the dashpot may slow a separation but never pull.
-        (elastic + damping).max(R::ZERO)
+        (-kn * k.gap).max(R::ZERO)
     }
 
     /// Stage 2: the shear force on `i` along `t`, N, updated incrementally with Coulomb slip.

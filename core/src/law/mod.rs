@@ -42,7 +42,8 @@ pub struct Kinematics<R: Real> {
     pub vs: R,
     /// Spin of `j` minus spin of `i`, rad/s.
     pub dspin: R,
-    /// Reduced mass `mi mj / (mi + mj)` (the disk's mass against a wall), kg.
+    /// Reduced mass `mi mj / (mi + mj)` (the disk's mass against a wall), kg; 0 when the law
+    /// does not use it ([`ContactLaw::USES_REDUCED_MASS`]).
     pub m_eff: R,
 }
 
@@ -88,6 +89,10 @@ pub struct PairStiffness<R: Real> {
 pub trait ContactLaw<R: Real>: Copy + Send + Sync {
     /// Per-contact history carried from step to step and across neighbour rebuilds.
     type History: Copy + Default + Send + Sync + core::fmt::Debug;
+
+    /// Whether the law reads [`Kinematics::m_eff`] (a dashpot does); when not, the step skips
+    /// computing it and leaves it 0.
+    const USES_REDUCED_MASS: bool = true;
 
     /// The law between two disks for one step of length `dt`, updating the history.
     fn interact(&self, k: &Kinematics<R>, h: &mut Self::History, dt: R) -> Interaction<R>;

@@ -64,6 +64,10 @@ pub struct BondSection<R: Real> {
     pub kn: R,
     /// Shear stiffness per unit area, Pa/m.
     pub ks: R,
+    /// 1 / area, 1/m^2.
+    pub inv_area: R,
+    /// radius / inertia, 1/m^3 (peak bending stress per unit moment).
+    pub r_over_i: R,
 }
 
 /// Stresses in a bond, used by the failure check and by effects that yield.
@@ -79,17 +83,26 @@ pub struct BondStress<R: Real> {
 
 impl<R: Real> ParallelBond<R> {
     /// The bond's section between two radii.
-    #[inline(always)]
+    #[inline]
     pub fn section(&self, ri: R, rj: R) -> BondSection<R> {
+        self.section_with(ri, rj, R::ONE / (ri + rj), R::ONE / self.pb_kratio)
+    }
+
+    /// The section from `1 / (ri + rj)` and `1 / pb_kratio` precomputed by the caller.
+    #[inline(always)]
+    pub fn section_with(&self, ri: R, rj: R, inv_sum: R, inv_kratio: R) -> BondSection<R> {
         let radius = self.pb_rmul * ri.min(rj);
         let t = R::of(THICKNESS);
-        let kn = self.pb_emod / (ri + rj);
+        let kn = self.pb_emod * inv_sum;
+        let inv_r = R::ONE / radius;
         BondSection {
             radius,
             area: R::TWO * radius * t,
             inertia: R::of(2.0 / 3.0) * radius * radius * radius * t,
             kn,
-            ks: kn / self.pb_kratio,
+            ks: kn * inv_kratio,
+            inv_area: R::HALF * inv_r / t,
+            r_over_i: R::of(1.5) * inv_r * inv_r / t,
         }
     }
 
@@ -114,10 +127,10 @@ impl<R: Real> ParallelBond<R> {
     /// The stresses the bond carries now.
     #[inline(always)]
     pub fn stress(&self, s: &BondSection<R>, b: &Bond<R>) -> BondStress<R> {
-        let normal = b.fn_ / s.area;
+        let normal = b.fn_ * s.inv_area;
         BondStress {
-            tension: -normal + b.m.abs() * s.radius / s.inertia,
-            shear: b.fs.abs() / s.area,
+            tension: -normal + b.m.abs() * s.r_over_i,
+            shear: b.fs.abs() * s.inv_area,
             normal,
         }
     }

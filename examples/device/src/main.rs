@@ -26,7 +26,7 @@ pub static DEM_WORLD_BYTES_F64: usize = core::mem::size_of::<DeviceWorld<f64>>()
 
 /// Builds a bonded 16 x 16 block, loads it for `steps` steps, and returns the intact bonds.
 fn run<R: Real>(steps: u32) -> usize {
-    let contact = LinearContact { emod: R::of(1e8), kratio: R::of(1.5), fric: R::of(0.5), dp_nratio: R::ZERO };
+    let contact = LinearContact { emod: R::of(1e8), kratio: R::of(1.5), fric: R::of(0.5) };
     let bond = ParallelBond {
         pb_emod: R::of(1e8),
         pb_kratio: R::of(1.5),
