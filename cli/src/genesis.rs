@@ -312,19 +312,20 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
         .iter()
         .map(|d| {
             let (x, y) = d.position_f64();
-            [x, y, d.radius]
+            [x * 1e3, y * 1e3, d.radius * 1e3]
         })
         .collect();
+    // The specimen keeps the file's units (mm, MPa), so writing and reading it is exact.
     Ok(Specimen {
         shape: Shape::Rectangle {
-            width: wd,
-            height: ht,
+            width: wd * 1e3,
+            height: ht * 1e3,
         },
         seed: cfg.seed,
-        rmin: cfg.rmin,
+        rmin: cfg.rmin * 1e3,
         rratio: cfg.rratio,
         porosity: 1.0 - solid / area,
-        emod: cfg.emod,
+        emod: cfg.emod / 1e6,
         disks,
     })
 }

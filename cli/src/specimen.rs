@@ -24,41 +24,42 @@ use crate::error::{CliError, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The outline the disks were packed in.
+/// The outline the disks were packed in (mm, like the file).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Shape {
-    /// A `width x height` rectangle with its lower-left corner at the origin, m.
+    /// A `width x height` rectangle with its lower-left corner at the origin, mm.
     Rectangle {
-        /// m
+        /// mm
         width: f64,
-        /// m
+        /// mm
         height: f64,
     },
-    /// An annulus centred on the origin, diameters in m.
+    /// An annulus centred on the origin, diameters in mm.
     Annulus {
-        /// Outer diameter, m.
+        /// Outer diameter, mm.
         outer: f64,
-        /// Inner (borehole) diameter, m.
+        /// Inner (borehole) diameter, mm.
         inner: f64,
     },
 }
 
-/// A packed specimen (SI inside: metres).
+/// A packed specimen, in the file's units (mm and MPa) so that writing it and reading it back
+/// is exact; [`Specimen::disk_si`] gives metres for the kernel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Specimen {
     /// Outline.
     pub shape: Shape,
     /// Packing seed.
     pub seed: u64,
-    /// Minimum radius requested, m.
+    /// Minimum radius requested, mm.
     pub rmin: f64,
     /// Rmax / Rmin.
     pub rratio: f64,
     /// Achieved porosity.
     pub porosity: f64,
-    /// Contact modulus used during genesis, Pa.
+    /// Contact modulus used during genesis, MPa.
     pub emod: f64,
-    /// Disks as `(x, y, r)`, m.
+    /// Disks as `(x, y, r)`, mm.
     pub disks: Vec<[f64; 3]>,
 }
 
@@ -76,7 +77,18 @@ fn interleave(v: u32) -> u64 {
 pub const MAX_DISKS: usize = 2_000_000;
 
 impl Specimen {
-    /// Area of the outline, m^2.
+    /// Disk `i` as `(x, y, r)` in metres.
+    pub fn disk_si(&self, i: usize) -> [f64; 3] {
+        let d = self.disks[i];
+        [d[0] * 1e-3, d[1] * 1e-3, d[2] * 1e-3]
+    }
+
+    /// Minimum radius, m.
+    pub fn rmin_si(&self) -> f64 {
+        self.rmin * 1e-3
+    }
+
+    /// Area of the outline, mm^2.
     pub fn area(&self) -> f64 {
         match self.shape {
             Shape::Rectangle { width, height } => width * height,
@@ -117,16 +129,14 @@ impl Specimen {
                 let _ = writeln!(
                     s,
                     "shape = rectangle\nwidth_mm = {}\nheight_mm = {}",
-                    width * 1e3,
-                    height * 1e3
+                    width, height
                 );
             }
             Shape::Annulus { outer, inner } => {
                 let _ = writeln!(
                     s,
                     "shape = annulus\nouter_mm = {}\ninner_mm = {}",
-                    outer * 1e3,
-                    inner * 1e3
+                    outer, inner
                 );
             }
         }
@@ -134,14 +144,14 @@ impl Specimen {
             s,
             "seed = {}\nrmin_mm = {}\nrratio = {}\nporosity = {}\nemod_mpa = {}\ndisks = {}\nx_mm y_mm r_mm",
             self.seed,
-            self.rmin * 1e3,
+            self.rmin,
             self.rratio,
             self.porosity,
-            self.emod / 1e6,
+            self.emod,
             self.disks.len()
         );
         for d in &self.disks {
-            let _ = writeln!(s, "{} {} {}", d[0] * 1e3, d[1] * 1e3, d[2] * 1e3);
+            let _ = writeln!(s, "{} {} {}", d[0], d[1], d[2]);
         }
         s
     }
@@ -200,19 +210,18 @@ impl Specimen {
         };
         let shape = match kv.get("shape").map(|(_, v)| v.as_str()) {
             Some("rectangle") => Shape::Rectangle {
-                width: num("width_mm", 0.0, 1e5)? * 1e-3,
-                height: num("height_mm", 0.0, 1e5)? * 1e-3,
+                width: num("width_mm", 0.0, 1e5)?,
+                height: num("height_mm", 0.0, 1e5)?,
             },
             Some("annulus") => {
-                let outer = num("outer_mm", 0.0, 1e5)? * 1e-3;
-                let inner = num("inner_mm", 0.0, 1e5)? * 1e-3;
+                let outer = num("outer_mm", 0.0, 1e5)?;
+                let inner = num("inner_mm", 0.0, 1e5)?;
                 if inner >= outer {
                     return Err(bad(
                         1,
                         format!(
                             "inner_mm = {} must be smaller than outer_mm = {}",
-                            inner * 1e3,
-                            outer * 1e3
+                            inner, outer
                         ),
                     ));
                 }
@@ -253,7 +262,7 @@ impl Specimen {
                 if !x.is_finite() {
                     return Err(bad(n, format!("{name} = {s}: must be finite")));
                 }
-                v[k] = x * 1e-3;
+                v[k] = x;
             }
             if it.next().is_some() {
                 return Err(bad(
@@ -262,7 +271,7 @@ impl Specimen {
                 ));
             }
             if v[2] <= 0.0 {
-                return Err(bad(n, format!("r_mm = {}: accepted > 0", v[2] * 1e3)));
+                return Err(bad(n, format!("r_mm = {}: accepted > 0", v[2])));
             }
             if disks.len() == count {
                 return Err(bad(
@@ -284,10 +293,10 @@ impl Specimen {
         Ok(Specimen {
             shape,
             seed,
-            rmin: num("rmin_mm", 0.0, 1e5)? * 1e-3,
+            rmin: num("rmin_mm", 0.0, 1e5)?,
             rratio: num("rratio", 0.0, 100.0)?,
             porosity: num("porosity", -1.0, 1.0)?,
-            emod: num("emod_mpa", 0.0, 1e9)? * 1e6,
+            emod: num("emod_mpa", 0.0, 1e9)?,
             disks,
         })
     }

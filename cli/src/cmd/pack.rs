@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 /// Flags of `dem-cli pack`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct PackArgs {
     /// The specimen file to write.
     #[arg(long, value_name = "FILE", default_value = "specimen.txt")]

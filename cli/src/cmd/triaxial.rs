@@ -18,6 +18,7 @@ pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
 
 /// Flags of a compression test.
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct TestArgs {
     /// Axial strain rate, 1/s (each platen moves at rate x height / 2).
     #[arg(long, value_name = "1/S", default_value_t = DEFAULT_STRAIN_RATE)]
@@ -47,6 +48,7 @@ pub struct TestArgs {
 
 /// Flags of `dem-cli triaxial`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
 pub struct TriaxialArgs {
     /// Confining stress, MPa.
     #[arg(long, value_name = "MPA")]

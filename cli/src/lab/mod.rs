@@ -34,18 +34,19 @@ pub fn build_world<R: Real>(
     if n == 0 {
         return Err(CliError::Input("the specimen holds no disks".into()));
     }
-    let mut cfg = WorldConfig::new(R::of(1e-9), R::of(SKIN * spec.rmin));
+    let mut cfg = WorldConfig::new(R::of(1e-9), R::of(SKIN * spec.rmin_si()));
     cfg.damping = R::of(model.damping);
     let mut w = LabWorld::<R>::new(cfg, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;
     w.parallel = threads > 1;
-    for d in &spec.disks {
+    for i in 0..n {
+        let d = spec.disk_si(i);
         w.add_disk(Disk::new(
             point::<R>(d[0], d[1]),
             R::of(d[2]),
             R::of(model.density),
         ))?;
     }
-    w.install_bonds(R::of(BOND_GAP * spec.rmin), seed)?;
+    w.install_bonds(R::of(BOND_GAP * spec.rmin_si()), seed)?;
     Ok(w)
 }
 

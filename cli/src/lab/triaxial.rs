@@ -216,21 +216,49 @@ impl LateralGauge {
     }
 }
 
+/// Running sums of the wall readings between two curve points.
+#[derive(Default)]
+struct Meter {
+    count: u64,
+    s1: f64,
+    s3: f64,
+    ea: f64,
+    width: f64,
+}
+
+impl Meter {
+    fn add(&mut self, s1: f64, s3: f64, ea: f64, width: f64) {
+        self.count += 1;
+        self.s1 += s1;
+        self.s3 += s3;
+        self.ea += ea;
+        self.width += width;
+    }
+}
+
 /// Wall indices.
 const BOTTOM: usize = 0;
 const RIGHT: usize = 1;
 const TOP: usize = 2;
 const LEFT: usize = 3;
 
+/// The loading frame's servo: proportional-integral on each wall's stress. The proportional
+/// part is PFC's (remove `SERVO_ALPHA` of the force error per step); the integral part supplies
+/// the steady velocity a dilating specimen needs, which a proportional servo can only get from
+/// a standing error.
 struct Frame {
     kn: f64,
     vmax: f64,
+    integral: [f64; 4],
 }
+
+/// Per-step gain of the servo's integral part.
+const SERVO_INTEGRAL: f64 = 2e-3;
 
 impl Frame {
     /// Servo velocity of wall `k` (along its inward normal) for a target stress.
     fn servo<R: Real>(
-        &self,
+        &mut self,
         w: &LabWorld<R>,
         k: usize,
         target: f64,
@@ -250,12 +278,13 @@ impl Frame {
         };
         let err = target * len - f;
         // Move in (positive) when the wall carries too little; none touching: approach.
-        let v = if contacts == 0 {
-            self.vmax
-        } else {
-            SERVO_ALPHA * err / (self.kn * contacts as f64 * dt)
-        };
-        v.clamp(-self.vmax, self.vmax)
+        if contacts == 0 {
+            self.integral[k] = 0.0;
+            return self.vmax;
+        }
+        let p = SERVO_ALPHA * err / (self.kn * contacts as f64 * dt);
+        self.integral[k] = (self.integral[k] + SERVO_INTEGRAL * p).clamp(-self.vmax, self.vmax);
+        (p + self.integral[k]).clamp(-self.vmax, self.vmax)
     }
 }
 
@@ -333,6 +362,7 @@ pub fn run<R: Real>(
             "a compression test needs a rectangular specimen (this one is an annulus)".into(),
         ));
     };
+    let (width, height) = (width * 1e-3, height * 1e-3);
     let mut w = build_world::<R>(spec, model, cfg.threads, cfg.seed)?;
     let bonds = measure::bonds(&w).intact;
     let params = model.wall_params::<R>(0.0);
@@ -352,9 +382,10 @@ pub fn run<R: Real>(
     set_time_step(&mut w, model)?;
     let dt = w.config.dt.f64();
     let platen_v = cfg.strain_rate * height / 2.0;
-    let frame = Frame {
+    let mut frame = Frame {
         kn: params.kn.f64(),
         vmax: (10.0 * platen_v).max(0.05),
+        integral: [0.0; 4],
     };
     let unstable = |w: &LabWorld<R>, what: &str| {
         CliError::Unstable(format!(
@@ -412,10 +443,19 @@ pub fn run<R: Real>(
     let (mut peak_q, mut peak_strain) = (f64::MIN, 0.0);
     let stop_reason;
     let mut since = 0u64;
+    let mut meter = Meter::default();
+    {
+        let (s1, s3, wdt, hgt) = stresses(&w);
+        meter.add(s1, s3, (h0 - hgt) / h0, wdt);
+    }
     loop {
         if since == 0 {
-            let (s1, s3, wdt, hgt) = stresses(&w);
-            let ea = (h0 - hgt) / h0;
+            // Each point is the mean over the steps since the last one (a gauge's averaging
+            // window), so that one step's rattle at a failure event does not stand for the curve.
+            let k = meter.count.max(1) as f64;
+            let (s1, s3, ea) = (meter.s1 / k, meter.s3 / k, meter.ea / k);
+            let wdt = meter.width / k;
+            meter = Meter::default();
             // Confined, the side walls are the specimen's sides; unconfined, a gauge over the
             // middle half of the specimen reads the lateral strain from the disks themselves.
             let el = if unconfined {
@@ -476,6 +516,8 @@ pub fn run<R: Real>(
             }
         }
         w.step()?;
+        let (s1, s3, wdt, hgt) = stresses(&w);
+        meter.add(s1, s3, (h0 - hgt) / h0, wdt);
         since = (since + 1) % steps_per_point;
     }
     if cfg.snapshots > 0 {
