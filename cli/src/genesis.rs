@@ -148,11 +148,12 @@ fn pair_stiffness_sum(w: &PackWorld) -> f64 {
     k
 }
 
-/// Contacts of each disk (touching disks and walls).
-fn contact_counts(w: &PackWorld) -> Vec<u32> {
+/// Contacts of each disk: walls it touches and disks within `tol` of it (the gap at which a
+/// bond will be installed, so a disk counted here is a disk that will be cemented in).
+fn contact_counts(w: &PackWorld, tol: f64) -> Vec<u32> {
     let mut n = vec![0u32; w.disks().len()];
     for c in w.contacts() {
-        if w.contact_kinematics(c).is_some_and(|k| k.gap < 0.0) {
+        if w.contact_kinematics(c).is_some_and(|k| k.gap <= tol) {
             n[c.i as usize] += 1;
             n[c.j as usize] += 1;
         }
@@ -271,7 +272,7 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
 
     progress("eliminating floaters");
     for _ in 0..20 {
-        let counts = contact_counts(&w);
+        let counts = contact_counts(&w, BOND_GAP * cfg.rmin);
         let floaters: Vec<usize> = (0..counts.len()).filter(|&i| counts[i] < 2).collect();
         if std::env::var_os("DEM_DEBUG").is_some() {
             eprintln!("  step {} floaters {}", w.steps(), floaters.len());
@@ -292,7 +293,9 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
             let g = &mut gaps[i];
             g.sort_by(f64::total_cmp);
             let grow = match g.get(1) {
-                Some(&second) => second.max(0.0) + 0.02 * finals[i],
+                // Just touching the second neighbour: within bonding distance without an
+                // overlap whose release would load the bonds once they are installed.
+                Some(&second) => second.max(0.0),
                 None => 0.5 * skin,
             };
             finals[i] += grow.min(0.5 * finals[i]);

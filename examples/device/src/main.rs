@@ -19,9 +19,11 @@ pub type DeviceWorld<R> = World<R, BondedParticleLaw<R>, Fixed<DISKS, CONTACTS>>
 
 /// Static memory of one world, bytes, exported so `nm` can read it off the binary.
 #[no_mangle]
+#[used]
 pub static DEM_WORLD_BYTES_F32: usize = core::mem::size_of::<DeviceWorld<f32>>();
 /// The same in f64.
 #[no_mangle]
+#[used]
 pub static DEM_WORLD_BYTES_F64: usize = core::mem::size_of::<DeviceWorld<f64>>();
 
 /// Builds a bonded 16 x 16 block, loads it for `steps` steps, and returns the intact bonds.
