@@ -10,9 +10,9 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Default axial strain rate, 1/s (quasi-static: docs/triaxial.md shows halving it changes
-/// the peak by less than 2 %).
-pub const DEFAULT_STRAIN_RATE: f64 = 10.0;
+/// Default axial strain rate, 1/s. Not yet demonstrated quasi-static at the default
+/// resolution: halving 0.5 -> 0.25 still lowered the UCS by 5.7 % (docs/triaxial.md).
+pub const DEFAULT_STRAIN_RATE: f64 = 0.25;
 /// Default largest axial strain.
 pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
 
