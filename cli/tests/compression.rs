@@ -136,3 +136,16 @@ fn specimen_file_round_trips_bit_for_bit() {
     let back = Specimen::parse(&s.to_text(), "round trip").unwrap();
     assert_eq!(&back, s);
 }
+
+/// Guards the stop rule: under confinement q starts as noise around 0, and a dip after the
+/// first point once ended a 2 MPa run at zero strain ("past the peak").
+#[test]
+fn regression_stop_rule_ignores_noise_at_the_start_of_confined_loading() {
+    let s = summarise(&run("sandstone-10", 2.0, 2));
+    assert!(s.peak_q > 2e6, "peak q {} MPa", s.peak_q / 1e6);
+    assert!(
+        s.strain_at_peak > 1e-3,
+        "strain at peak {}",
+        s.strain_at_peak
+    );
+}

@@ -12,10 +12,13 @@ pub struct PackArgs {
     /// The specimen file to write.
     #[arg(long, value_name = "FILE", default_value = "specimen.txt")]
     pub out: PathBuf,
+    /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
+    /// Precision, threads, seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// The specimen, loaded or packed.
     #[command(flatten)]
     pub specimen: SpecimenArgs,
 }

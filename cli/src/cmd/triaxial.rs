@@ -38,10 +38,13 @@ pub struct TestArgs {
     /// Particle snapshots (VTK .vtp with a .pvd series) over the loading.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub snapshots: usize,
+    /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
+    /// Precision, threads, seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// The specimen, loaded or packed.
     #[command(flatten)]
     pub specimen: SpecimenArgs,
 }
@@ -53,6 +56,7 @@ pub struct TriaxialArgs {
     /// Confining stress, MPa.
     #[arg(long, value_name = "MPA")]
     pub confining: f64,
+    /// The compression-test settings.
     #[command(flatten)]
     pub test: TestArgs,
 }

@@ -3,10 +3,11 @@
 //! Four rigid walls: two platens (bottom and top) and two side walls. First the specimen is
 //! consolidated: all four walls are servo-controlled to the confining stress (or, for a UCS
 //! test, to a light seating stress). Then the platens move towards each other at constant
-//! speed while the side walls' servo holds the confining stress (at 0 MPa they only retreat).
+//! speed while the side walls' servo holds the confining stress (at 0 MPa they step away and
+//! the specimen stands free).
 //!
-//! Stop rule (docs/triaxial.md): the run ends at `max_strain`, or once past the peak when the
-//! deviatoric stress has fallen below 30 % of the peak, or when the axial strain reaches
+//! Stop rule (docs/triaxial.md): the run ends at `max_strain`, or once past the peak (below it
+//! for 0.1 % of axial strain) when the deviatoric stress has fallen below 30 % of the peak, or when the axial strain reaches
 //! twice the strain at peak plus 0.5 % (the post-peak curve has been followed as far again as
 //! the pre-peak one).
 
@@ -38,6 +39,8 @@ pub struct TriaxialConfig {
 
 /// Seating stress of a UCS test's consolidation, Pa.
 pub const SEATING_STRESS: f64 = 0.05e6;
+/// Axial strain the curve must stay below its peak before the post-peak stop rules apply.
+pub const POST_PEAK_STRAIN: f64 = 1e-3;
 /// Axial strain over which the platens accelerate to full speed.
 pub const RAMP_STRAIN: f64 = 2.5e-4;
 /// Fraction of the force error the servo removes per step (PFC's 0.5).
@@ -493,7 +496,9 @@ pub fn run<R: Real>(
                 stop_reason = "reached --max-strain";
                 break;
             }
-            let past_peak = ea > peak_strain && peak_q > 0.0;
+            // A peak counts once the curve has stayed below it for POST_PEAK_STRAIN of axial
+            // strain: at the start of loading q is noise around 0 and must not look like a fall.
+            let past_peak = ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
             if past_peak && p.q() < 0.3 * peak_q {
                 stop_reason = "post-peak: q fell below 30 % of the peak";
                 break;
