@@ -93,10 +93,7 @@ impl<R: Real> Disk<R> {
     /// Moves the centre by `d`, keeping the rounding error in `pos_lo` (Kahan's two-sum).
     #[inline(always)]
     pub fn displace(&mut self, d: V2<R>) {
-        let y = d + self.pos_lo;
-        let t = self.pos + y;
-        self.pos_lo = y - (t - self.pos);
-        self.pos = t;
+        two_sum::<R>(&mut self.pos, &mut self.pos_lo, d);
     }
 }
 
@@ -133,6 +130,10 @@ pub struct Wall<R: Real> {
     pub force: V2<R>,
     /// Displacement since the last neighbour rebuild, m.
     pub(crate) moved: V2<R>,
+    /// Rounding errors of `a` and `b` (compensated like disk centres: in f32 a platen's
+    /// per-step move of 1e-8 m near y = 0.127 m would otherwise round to 1.5e-8 m).
+    pub(crate) a_lo: V2<R>,
+    pub(crate) b_lo: V2<R>,
 }
 
 impl<R: Real> Wall<R> {
@@ -145,6 +146,8 @@ impl<R: Real> Wall<R> {
             params,
             force: V2::<R>::ZERO,
             moved: V2::<R>::ZERO,
+            a_lo: V2::<R>::ZERO,
+            b_lo: V2::<R>::ZERO,
         }
     }
 
@@ -171,10 +174,31 @@ impl<R: Real> Wall<R> {
     /// Translates the wall (used by servos and platens between steps).
     #[inline]
     pub fn translate(&mut self, d: V2<R>) {
-        self.a += d;
-        self.b += d;
+        two_sum::<R>(&mut self.a, &mut self.a_lo, d);
+        two_sum::<R>(&mut self.b, &mut self.b_lo, d);
         self.moved += d;
     }
+
+    /// From a disk centre `p + p_lo` to the closest point of the segment, and the signed
+    /// distance of the centre from the wall's line (positive in front), both from compensated
+    /// differences so that f32 keeps sub-ulp gaps.
+    #[inline(always)]
+    pub fn offset(&self, p: V2<R>, p_lo: V2<R>) -> (V2<R>, R) {
+        let d = (self.b - self.a) + (self.b_lo - self.a_lo);
+        let ap = (p - self.a) + (p_lo - self.a_lo);
+        let l2 = d.length_squared();
+        let s = (ap.dot(d) / l2).max(R::ZERO).min(R::ONE);
+        (d * s - ap, d.perp_dot(ap) / l2.sqrt())
+    }
+}
+
+/// `hi + lo += d`, keeping the rounding error of the sum in `lo` (Kahan's compensated sum).
+#[inline(always)]
+fn two_sum<R: Real>(hi: &mut V2<R>, lo: &mut V2<R>, d: V2<R>) {
+    let y = d + *lo;
+    let t = *hi + y;
+    *lo = y - (t - *hi);
+    *hi = t;
 }
 
 /// A disk-sized helper: the vector from `a` to `b` including the low parts, in precision `R`.

@@ -57,8 +57,8 @@ pub fn energy<R: Real, L: ContactLaw<R>, S: Storage>(w: &World<R, L, S>) -> Ener
     for wc in w.wall_contacts() {
         let d = &w.disks()[wc.i as usize];
         let wall = &w.walls()[wc.wall as usize];
-        let (q, side) = wall.closest(d.pos + d.pos_lo);
-        let gap = (q - (d.pos + d.pos_lo)).length_squared().sqrt() - d.radius;
+        let (l, side) = wall.offset(d.pos, d.pos_lo);
+        let gap = l.length_squared().sqrt() - d.radius;
         if side > R::ZERO && gap < R::ZERO {
             let p = wall.params;
             e.walls += (R::HALF * (p.kn * gap * gap + wc.fs * wc.fs / p.ks)).f64();

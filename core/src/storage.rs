@@ -108,7 +108,8 @@ impl<const P: usize, const C: usize> Storage for Fixed<P, C> {
 mod heap {
     use super::*;
     extern crate std;
-    use std::vec::Vec;
+    // The only heap type in the crate, and only with the `std` feature.
+    type Vec<T> = std::vec::Vec<T>;
 
     /// A `Vec` allocated once at its final capacity and never grown.
     #[derive(Debug, Clone)]

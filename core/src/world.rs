@@ -114,9 +114,7 @@ fn kinematics<R: Real>(a: &Disk<R>, b: &Disk<R>, l: V2<R>, d: R, mass: bool) -> 
 /// Kinematics of disk `a` against wall `w`, or `None` when the disk is behind it.
 #[inline(always)]
 fn wall_kinematics<R: Real>(a: &Disk<R>, w: &Wall<R>) -> Option<Kinematics<R>> {
-    let p = a.pos + a.pos_lo;
-    let (q, side) = w.closest(p);
-    let l = q - p;
+    let (l, side) = w.offset(a.pos, a.pos_lo);
     let d2 = l.length_squared();
     if side <= R::ZERO || d2 <= R::ZERO {
         return None;
@@ -182,7 +180,6 @@ fn disk_kernel<R: Real>(
         f += o.force * [R::ONE, -R::ONE][side];
         m += [o.torque_i, o.torque_j][side];
     }
-    *load = Load::default();
     advance(d, f, m, alpha, dt);
     (d.pos - refpos).length_squared()
 }
@@ -414,10 +411,9 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let mut p = 0;
         for (wi, w) in self.walls.iter().enumerate() {
             for (i, d) in self.disks.iter().enumerate() {
-                let pos = d.pos + d.pos_lo;
-                let (q, side) = w.closest(pos);
+                let (l, side) = w.offset(d.pos, d.pos_lo);
                 let cut = d.radius + skin;
-                if side <= R::ZERO || (q - pos).length_squared() >= cut * cut {
+                if side <= R::ZERO || l.length_squared() >= cut * cut {
                     continue;
                 }
                 let key = (wi as u32, i as u32);
@@ -455,6 +451,10 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         self.contact_pass();
         self.wall_pass();
         let max_d2 = self.disk_pass();
+        // Only disks touching a wall received a load; clearing just those spares a write per disk.
+        for wc in self.wall_contacts.iter() {
+            self.loads[wc.i as usize] = Load::default();
+        }
         let mut max_w2 = R::ZERO;
         for w in self.walls.iter_mut() {
             w.translate(w.vel * dt);

@@ -417,3 +417,27 @@ fn critical_time_step_of_a_pair_matches_sqrt_m_over_k() {
         tran.min(rot)
     );
 }
+
+/// Guards the f32 wall rounding found against LAMMPS: a platen at y = 0.127 m moving 1e-8 m per
+/// step (less than an f32 ulp there) once moved 1.49x too far, inflating the stress by 18 %.
+#[test]
+fn regression_f32_wall_keeps_sub_ulp_motion() {
+    let p = WallContactParams {
+        kn: 1e8f32,
+        ks: 1e8 / 1.5,
+        fric: 0.5,
+    };
+    // 0.125 and 0.0625 are exact in binary, so only the motion can round.
+    let mut w = Wall::new(point::<f32>(0.0, 0.125), point::<f32>(-0.0635, 0.125), p);
+    for _ in 0..20_000 {
+        w.translate(point::<f32>(0.0, -1e-8));
+    }
+    // A disk centre just below the wall measures the travelled distance through `offset`.
+    let (off, _) = w.offset(point::<f32>(-0.03, 0.0625), point::<f32>(0.0, 0.0));
+    let travelled = 0.0625 - off.y as f64;
+    // Resolution of the f32 offset (~0.06 m) is 4e-9 m; the old rounding erred by 1e-4 m.
+    assert!(
+        (travelled - 2e-4).abs() < 2e-8,
+        "moved {travelled} m for 2e-4 m"
+    );
+}
