@@ -10,6 +10,7 @@
 //! The reported stress is LAMMPS's `v_syy`: the yy component of the disk-disk contact virial
 //! plus the kinetic term, over the current area between the walls, in MPa.
 
+pub use crate::args::Precision;
 use crate::error::{CliError, Result};
 use dem_core::measure;
 use dem_core::prelude::*;
@@ -41,25 +42,6 @@ pub const WALL_OVERHANG: f64 = 0.01;
 /// Contact buffer capacity per disk (tracked pairs within `ri + rj + skin`; the packing has
 /// about 2.5 per disk).
 pub const CONTACTS_PER_DISK: usize = 8;
-
-/// Floating-point precision of a run.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Precision {
-    /// Single precision.
-    F32,
-    /// Double precision.
-    F64,
-}
-
-impl Precision {
-    /// The name used in outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            Precision::F32 => "f32",
-            Precision::F64 => "f64",
-        }
-    }
-}
 
 /// Flags of `dem-cli bench`.
 #[derive(clap::Args, Debug)]

@@ -198,18 +198,7 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
         ks: 2.0 * cfg.emod / cfg.kratio,
         fric: 0.0,
     };
-    for (a, b) in [
-        ((-wd, 0.0), (2.0 * wd, 0.0)),
-        ((wd, -ht), (wd, 2.0 * ht)),
-        ((2.0 * wd, ht), (-wd, ht)),
-        ((0.0, 2.0 * ht), (0.0, -ht)),
-    ] {
-        w.add_wall(Wall::new(
-            point::<f64>(a.0, a.1),
-            point::<f64>(b.0, b.1),
-            walls,
-        ))?;
-    }
+    crate::lab::add_box_walls(&mut w, wd, ht, walls)?;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let mut placed = Specimen {
         shape: Shape::Rectangle {

@@ -50,6 +50,31 @@ pub fn build_world<R: Real>(
     Ok(w)
 }
 
+/// Adds the four walls of a `width x height` box (m) with its lower-left corner at the origin:
+/// bottom, right, top, left, in that order, each reaching past the corners so that a corner
+/// disk touches both of its walls, ordered so that every front side faces into the box.
+pub fn add_box_walls<R: Real, L: ContactLaw<R>>(
+    w: &mut World<R, L, Heap>,
+    width: f64,
+    height: f64,
+    params: WallContactParams<R>,
+) -> Result<()> {
+    let (wd, ht) = (width, height);
+    for (a, b) in [
+        ((-wd, 0.0), (2.0 * wd, 0.0)),
+        ((wd, -ht), (wd, 2.0 * ht)),
+        ((2.0 * wd, ht), (-wd, ht)),
+        ((0.0, 2.0 * ht), (0.0, -ht)),
+    ] {
+        w.add_wall(Wall::new(
+            point::<R>(a.0, a.1),
+            point::<R>(b.0, b.1),
+            params,
+        ))?;
+    }
+    Ok(())
+}
+
 /// Sets the time step to PFC's safety factor times the critical one of the current contacts,
 /// with new contacts allowed for by counting every disk as having at least four.
 pub fn set_time_step<R: Real>(w: &mut LabWorld<R>, model: &Model) -> Result<()> {

@@ -11,7 +11,7 @@
 //! twice the strain at peak plus 0.5 % (the post-peak curve has been followed as far again as
 //! the pre-peak one).
 
-use super::{build_world, set_time_step, LabWorld};
+use super::{add_box_walls, build_world, set_time_step, LabWorld};
 use crate::error::{CliError, Result};
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};
@@ -369,19 +369,7 @@ pub fn run<R: Real>(
     let mut w = build_world::<R>(spec, model, cfg.threads, cfg.seed)?;
     let bonds = measure::bonds(&w).intact;
     let params = model.wall_params::<R>(0.0);
-    let (wd, ht) = (width, height);
-    for (a, b) in [
-        ((-wd, 0.0), (2.0 * wd, 0.0)),
-        ((wd, -ht), (wd, 2.0 * ht)),
-        ((2.0 * wd, ht), (-wd, ht)),
-        ((0.0, 2.0 * ht), (0.0, -ht)),
-    ] {
-        w.add_wall(Wall::new(
-            point::<R>(a.0, a.1),
-            point::<R>(b.0, b.1),
-            params,
-        ))?;
-    }
+    add_box_walls(&mut w, width, height, params)?;
     set_time_step(&mut w, model)?;
     let dt = w.config.dt.f64();
     let platen_v = cfg.strain_rate * height / 2.0;
