@@ -57,7 +57,7 @@ impl<R: Real, S: Storage> Grid<R, S> {
             if nx.saturating_mul(ny) <= cap {
                 break;
             }
-            h = h * R::of(1.25);
+            h *= R::of(1.25);
         }
         self.origin = (x0, y0);
         self.inv_h = R::ONE / h;

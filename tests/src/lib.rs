@@ -34,7 +34,7 @@ pub struct Lcg(pub u64);
 
 impl Lcg {
     /// Uniform in [0, 1).
-    pub fn next(&mut self) -> f64 {
+    pub fn uniform(&mut self) -> f64 {
         self.0 = self
             .0
             .wrapping_mul(6364136223846793005)
@@ -65,8 +65,8 @@ pub fn bonded_cluster<R: Real>(
             let x = s * ix as f64 + if iy % 2 == 1 { 0.5 * s } else { 0.0 };
             let y = s * iy as f64 * 3f64.sqrt() / 2.0;
             let mut d = Disk::new(point::<R>(x, y), R::of(r), R::of(RHO));
-            d.vel = point::<R>(v * (rng.next() - 0.5), v * (rng.next() - 0.5));
-            d.spin = R::of(v / r * (rng.next() - 0.5));
+            d.vel = point::<R>(v * (rng.uniform() - 0.5), v * (rng.uniform() - 0.5));
+            d.spin = R::of(v / r * (rng.uniform() - 0.5));
             w.add_disk(d).unwrap();
         }
     }
@@ -118,7 +118,7 @@ pub fn boxed_grid<R: Real, L: ContactLaw<R>>(
     let mut rng = Lcg(seed);
     for iy in 0..ny {
         for ix in 0..nx {
-            let rad = r * (0.6 + 0.4 * rng.next());
+            let rad = r * (0.6 + 0.4 * rng.uniform());
             let d = Disk::new(
                 point::<R>(s * (ix as f64 + 0.5), s * (iy as f64 + 0.5)),
                 R::of(rad),

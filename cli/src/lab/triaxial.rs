@@ -391,8 +391,8 @@ pub fn run<R: Real>(
     let mut settled = 0;
     for _ in 0..200_000 {
         let n = wall_contact_counts(&w);
-        for k in 0..4 {
-            let v = frame.servo(&w, k, iso, n[k], dt);
+        for (k, &contacts) in n.iter().enumerate() {
+            let v = frame.servo(&w, k, iso, contacts, dt);
             w.walls_mut()[k].vel = inward::<R>(k, v);
         }
         w.step()?;
