@@ -5,3 +5,4 @@ pub mod csv;
 pub mod picture;
 pub mod plot;
 pub mod vtk;
+pub mod xml;

@@ -8,6 +8,7 @@
 use std::fmt::Write;
 
 use crate::output::vtk::{SnapshotBond, SnapshotDisk};
+use crate::output::xml::{clean, push_escaped};
 
 /// Longer side of the specimen in the picture, in px.
 const LONG_SIDE: f64 = 800.0;
@@ -219,28 +220,6 @@ fn push_px(s: &mut String, v: f64) {
     let _ = write!(s, "{}", a / 10);
     if a % 10 != 0 {
         let _ = write!(s, ".{}", a % 10);
-    }
-}
-
-/// Replaces what XML 1.0 forbids even when escaped.
-fn clean(text: &str) -> String {
-    text.chars()
-        .map(|c| match c {
-            '\u{0}'..='\u{1f}' | '\u{7f}' => ' ',
-            '\u{fffe}' | '\u{ffff}' => '\u{fffd}',
-            c => c,
-        })
-        .collect()
-}
-
-fn push_escaped(s: &mut String, text: &str) {
-    for c in text.chars() {
-        match c {
-            '&' => s.push_str("&amp;"),
-            '<' => s.push_str("&lt;"),
-            '>' => s.push_str("&gt;"),
-            c => s.push(c),
-        }
     }
 }
 

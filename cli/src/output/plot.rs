@@ -11,6 +11,7 @@
 //! Plotters panics on NaN ranges and can spin on degenerate ones, so all ranges and ticks are
 //! computed here from the finite data first and handed to it as an axis with fixed ticks.
 
+use crate::output::xml::clean;
 use std::ops::Range;
 
 use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint};
@@ -468,18 +469,6 @@ fn text_width(text: &str, size: f64) -> i32 {
 
 fn usable(v: f64) -> bool {
     v.is_finite() && v.abs() <= MAX_MAGNITUDE
-}
-
-/// Replaces what XML 1.0 forbids even when escaped (control characters, U+FFFE/U+FFFF), since
-/// plotters escapes only the markup characters.
-fn clean(text: &str) -> String {
-    text.chars()
-        .map(|c| match c {
-            '\u{0}'..='\u{1f}' | '\u{7f}' => ' ',
-            '\u{fffe}' | '\u{ffff}' => '\u{fffd}',
-            c => c,
-        })
-        .collect()
 }
 
 /// Drops points within a fraction of a pixel of the last kept one; the last point is kept so
