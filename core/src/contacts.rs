@@ -10,6 +10,14 @@ use crate::storage::{Buffer, CapacityError};
 
 /// A disk-disk pair.
 #[derive(Debug, Clone, Copy, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "H: serde::Serialize",
+        deserialize = "H: serde::de::DeserializeOwned"
+    ))
+)]
 pub struct Contact<R: Real, H> {
     /// First disk (the smaller index).
     pub i: u32,
@@ -23,6 +31,8 @@ pub struct Contact<R: Real, H> {
 
 /// A disk-wall pair.
 #[derive(Debug, Clone, Copy, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct WallContact<R: Real> {
     /// Wall index.
     pub wall: u32,

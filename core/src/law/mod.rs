@@ -49,6 +49,8 @@ pub struct Kinematics<R: Real> {
 
 /// What a pair does to its two bodies during one step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
 pub struct Interaction<R: Real> {
     /// Force on `i`, N (the force on `j` is `-force`).
     pub force: V2<R>,
