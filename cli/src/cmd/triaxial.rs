@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Default axial strain rate, 1/s. Not yet demonstrated quasi-static at the default
-/// resolution: halving 0.5 -> 0.25 still lowered the UCS by 5.7 % (docs/triaxial.md).
+/// resolution: halving 0.5 -> 0.25 lowered the UCS by 5.7 %, 0.25 -> 0.125 by 2.7 %
+/// (docs/triaxial.md).
 pub const DEFAULT_STRAIN_RATE: f64 = 0.25;
 /// Default largest axial strain.
 pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
