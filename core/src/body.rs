@@ -159,18 +159,6 @@ impl<R: Real> Wall<R> {
         d.perp() / l
     }
 
-    /// Closest point of the segment to `p` and the signed distance of `p` from the line
-    /// (positive in front).
-    #[inline(always)]
-    pub fn closest(&self, p: V2<R>) -> (V2<R>, R) {
-        let d = self.b - self.a;
-        let l2 = d.length_squared();
-        let s = ((p - self.a).dot(d) / l2).max(R::ZERO).min(R::ONE);
-        let q = self.a + d * s;
-        let side = d.perp_dot(p - self.a) / l2.sqrt();
-        (q, side)
-    }
-
     /// Translates the wall (used by servos and platens between steps).
     #[inline]
     pub fn translate(&mut self, d: V2<R>) {

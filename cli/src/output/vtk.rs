@@ -232,20 +232,17 @@ fn int_array(s: &mut String, name: &str, values: impl Iterator<Item = usize>) {
     close_array(s);
 }
 
+/// Escapes a file name for an attribute: markup characters as entities (the SVG writers'
+/// helper), and what XML 1.0 cannot represent even as a reference as `_`.
 fn push_escaped(s: &mut String, text: &str) {
-    for c in text.chars() {
-        match c {
-            '&' => s.push_str("&amp;"),
-            '<' => s.push_str("&lt;"),
-            '>' => s.push_str("&gt;"),
-            '"' => s.push_str("&quot;"),
-            '\'' => s.push_str("&apos;"),
-            // Not representable in XML 1.0 even as references.
-            '\u{0}'..='\u{1f}' | '\u{7f}' => s.push('_'),
-            '\u{fffe}' | '\u{ffff}' => s.push('_'),
-            c => s.push(c),
-        }
-    }
+    let safe: String = text
+        .chars()
+        .map(|c| match c {
+            '\u{0}'..='\u{1f}' | '\u{7f}' | '\u{fffe}' | '\u{ffff}' => '_',
+            c => c,
+        })
+        .collect();
+    crate::output::xml::push_escaped(s, &safe);
 }
 
 #[cfg(test)]
