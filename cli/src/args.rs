@@ -127,8 +127,6 @@ impl SpecimenArgs {
             porosity: self.porosity,
             seed: run.seed,
             emod: model.emod * 1e6,
-            kratio: model.kratio,
-            density: model.density,
             sigma0: DEFAULT_SIGMA0,
             threads: run.threads,
         };

@@ -36,17 +36,21 @@ pub struct PackConfig {
     pub porosity: f64,
     /// Random seed.
     pub seed: u64,
-    /// Contact modulus, Pa.
+    /// Contact modulus, Pa (sets the overlaps that carry the installed stress).
     pub emod: f64,
-    /// kn/ks of the contact.
-    pub kratio: f64,
-    /// Ball density, kg/m^3.
-    pub density: f64,
     /// Isotropic stress installed, Pa.
     pub sigma0: f64,
     /// Threads for the force evaluation.
     pub threads: usize,
 }
+
+/// Grain density during genesis, kg/m^3. The rearrangement is frictionless and ends at rest,
+/// so density and the tangential stiffness only shape the path, not the physics of the
+/// result; fixing them makes a specimen independent of the material's `density` and `kratio`,
+/// so one file serves every calibration of those parameters.
+pub const GENESIS_DENSITY: f64 = 2650.0;
+/// kn/ks during genesis (see [`GENESIS_DENSITY`]).
+pub const GENESIS_KRATIO: f64 = 1.0;
 
 /// Default installed isotropic stress (about 1 % of the weakest preset's UCS, as P&C advise).
 pub const DEFAULT_SIGMA0: f64 = 0.05e6;
@@ -175,12 +179,12 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
     let law = BondedParticleLaw::new(
         LinearContact {
             emod: cfg.emod,
-            kratio: cfg.kratio,
+            kratio: GENESIS_KRATIO,
             fric: 0.0,
         },
         ParallelBond {
             pb_emod: cfg.emod,
-            pb_kratio: cfg.kratio,
+            pb_kratio: GENESIS_KRATIO,
             pb_rmul: 1.0,
             pb_ten: 1.0,
             pb_coh: 1.0,
@@ -188,14 +192,14 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
         },
         (),
     );
-    let m_min = cfg.density * std::f64::consts::PI * cfg.rmin * cfg.rmin;
+    let m_min = GENESIS_DENSITY * std::f64::consts::PI * cfg.rmin * cfg.rmin;
     // Six contacts of kn <= emod each bound the stiffness a disk can feel.
-    let dt = 0.8 * (m_min / (6.0 * cfg.emod * (1.0 + 1.0 / cfg.kratio))).sqrt();
+    let dt = 0.8 * (m_min / (6.0 * cfg.emod * (1.0 + 1.0 / GENESIS_KRATIO))).sqrt();
     let mut w = PackWorld::new(WorldConfig::new(dt, 0.5 * cfg.rmin), law, n, 6 * n)?;
     w.parallel = cfg.threads > 1;
     let walls = WallContactParams {
         kn: 2.0 * cfg.emod,
-        ks: 2.0 * cfg.emod / cfg.kratio,
+        ks: 2.0 * cfg.emod / GENESIS_KRATIO,
         fric: 0.0,
     };
     crate::lab::add_box_walls(&mut w, wd, ht, walls)?;
@@ -221,7 +225,7 @@ pub fn pack(cfg: &PackConfig, mut progress: impl FnMut(&str)) -> Result<Specimen
     placed.sort_spatially();
     let mut finals = Vec::with_capacity(n);
     for &[x, y, r] in &placed.disks {
-        w.add_disk(Disk::new(point::<f64>(x, y), r, cfg.density))?;
+        w.add_disk(Disk::new(point::<f64>(x, y), r, GENESIS_DENSITY))?;
         finals.push(r);
     }
 
