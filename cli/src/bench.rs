@@ -58,9 +58,92 @@ pub struct BenchArgs {
     /// Floating-point precision of the kernel.
     #[arg(long, value_enum, default_value_t = Precision::F64)]
     pub precision: Precision,
+    /// Linear size of the box relative to the peer's 63.5 x 127 mm, for the scaling study: below
+    /// 1 the packing is cropped to the smaller box, above 1 it is tiled (copies side by side)
+    /// and cropped, so the particle count scales with size squared.
+    #[arg(long, default_value_t = 1.0)]
+    pub size: f64,
     /// Print one JSON object instead of the human summary.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The benchmark's box: walls at x = 0, x = width, y = 0, y = height (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BenchBox {
+    /// m
+    pub width: f64,
+    /// m
+    pub height: f64,
+}
+
+impl BenchBox {
+    /// The peers' box.
+    pub const PEER: BenchBox = BenchBox {
+        width: WIDTH,
+        height: HEIGHT,
+    };
+
+    /// The area between the walls at time `t` (platens closing), m^2 (unit thickness).
+    pub fn area(&self, t: f64) -> f64 {
+        self.width * (self.height - 2.0 * PLATEN_SPEED * t)
+    }
+}
+
+/// Smallest and largest `--size`.
+pub const SIZE_RANGE: (f64, f64) = (0.1, 10.0);
+
+/// The packing scaled to `size` times the peer box: tiled by whole copies (the packing is
+/// not periodic, so seams are slightly looser than the bulk), then cropped to the disks lying
+/// wholly inside the scaled box. At `size` 1 the packing is returned unchanged.
+pub fn resize(disks: &[PackedDisk], size: f64) -> Result<(Vec<PackedDisk>, BenchBox)> {
+    if !(size.is_finite() && (SIZE_RANGE.0..=SIZE_RANGE.1).contains(&size)) {
+        return Err(CliError::bad(
+            "--size",
+            size,
+            &format!("{} to {} (times the peer box)", SIZE_RANGE.0, SIZE_RANGE.1),
+        ));
+    }
+    if size == 1.0 {
+        return Ok((disks.to_vec(), BenchBox::PEER));
+    }
+    let b = BenchBox {
+        width: WIDTH * size,
+        height: HEIGHT * size,
+    };
+    let copies = size.ceil() as usize;
+    let mut out = Vec::with_capacity(disks.len() * copies * copies);
+    for ty in 0..copies {
+        for tx in 0..copies {
+            let (dx, dy) = (tx as f64 * WIDTH, ty as f64 * HEIGHT);
+            out.extend(
+                disks
+                    .iter()
+                    .map(|d| PackedDisk {
+                        x: d.x + dx,
+                        y: d.y + dy,
+                        r: d.r,
+                    })
+                    .filter(|d| d.x + d.r <= b.width && d.y + d.r <= b.height),
+            );
+        }
+    }
+    if out.is_empty() {
+        return Err(CliError::bad(
+            "--size",
+            size,
+            "a box large enough to hold at least one disk",
+        ));
+    }
+    Ok((out, b))
+}
+
+/// Peak resident memory of this process so far, MB (Linux `VmHWM`; `None` elsewhere).
+pub fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }
 
 /// One disk of a packing: centre and radius, m.
@@ -91,6 +174,9 @@ pub struct BenchReport {
     pub threads: usize,
     /// `"f32"` or `"f64"`.
     pub precision: &'static str,
+    /// Peak resident memory of the process at the end, MB (absent where unknown).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_memory_mb: Option<f64>,
     /// Neighbour rebuilds during the timed loop (human output only).
     #[serde(skip)]
     pub rebuilds: u64,
@@ -173,12 +259,25 @@ pub fn read_packing(path: &Path) -> Result<Vec<PackedDisk>> {
     parse_packing(&text, &format!("--packing {}", path.display()))
 }
 
-/// The benchmark world: the disks at rest, the four walls, the platens moving, neighbour
-/// lists built (so the first timed step does no set-up work).
+/// The benchmark world in the peers' box (see [`build_world_in`]).
 pub fn build_world<R: Real>(
     disks: &[PackedDisk],
     parallel: bool,
 ) -> Result<World<R, HookeContact<R>, Heap>> {
+    build_world_in(disks, BenchBox::PEER, parallel)
+}
+
+/// The benchmark world: the disks at rest, the four walls of `bx`, the platens moving,
+/// neighbour lists built (so the first timed step does no set-up work).
+pub fn build_world_in<R: Real>(
+    disks: &[PackedDisk],
+    bx: BenchBox,
+    parallel: bool,
+) -> Result<World<R, HookeContact<R>, Heap>> {
+    let BenchBox {
+        width: wd,
+        height: ht,
+    } = bx;
     let law = HookeContact {
         kn: R::of(KN),
         kt: R::of(KT),
@@ -201,10 +300,10 @@ pub fn build_world<R: Real>(
     let e = WALL_OVERHANG;
     // Counter-clockwise round the box, so that each wall's front (the left of a -> b) faces in.
     let walls = [
-        ((-e, 0.0), (WIDTH + e, 0.0), PLATEN_SPEED), // bottom, normal +y, moving up
-        ((WIDTH, -e), (WIDTH, HEIGHT + e), 0.0),     // right, normal -x
-        ((WIDTH + e, HEIGHT), (-e, HEIGHT), -PLATEN_SPEED), // top, normal -y, moving down
-        ((0.0, HEIGHT + e), (0.0, -e), 0.0),         // left, normal +x
+        ((-e, 0.0), (wd + e, 0.0), PLATEN_SPEED), // bottom, normal +y, moving up
+        ((wd, -e), (wd, ht + e), 0.0),            // right, normal -x
+        ((wd + e, ht), (-e, ht), -PLATEN_SPEED),  // top, normal -y, moving down
+        ((0.0, ht + e), (0.0, -e), 0.0),          // left, normal +x
     ];
     for (a, b, vy) in walls {
         let mut wall = Wall::new(point::<R>(a.0, a.1), point::<R>(b.0, b.1), p);
@@ -215,19 +314,29 @@ pub fn build_world<R: Real>(
     Ok(w)
 }
 
-/// The area between the walls at time `t`, m^2 (unit thickness).
+/// The area between the peers' walls at time `t`, m^2 (unit thickness).
 pub fn current_area(t: f64) -> f64 {
-    WIDTH * (HEIGHT - 2.0 * PLATEN_SPEED * t)
+    BenchBox::PEER.area(t)
 }
 
 /// LAMMPS's `v_syy`: yy of the disk-disk contact virial plus the kinetic term over the current
-/// area between the walls, MPa, compression positive.
-pub fn axial_stress_mpa<R: Real>(w: &World<R, HookeContact<R>, Heap>) -> f64 {
-    measure::stress(w, current_area(w.time()), true)[1] * 1e-6
+/// area between the walls of `bx`, MPa, compression positive.
+pub fn axial_stress_mpa<R: Real>(w: &World<R, HookeContact<R>, Heap>, bx: BenchBox) -> f64 {
+    measure::stress(w, bx.area(w.time()), true)[1] * 1e-6
 }
 
-/// Runs `steps` timed steps on `threads` threads in precision `R`.
+/// Runs `steps` timed steps on `threads` threads in precision `R`, in the peers' box.
 pub fn bench<R: Real>(disks: &[PackedDisk], steps: u64, threads: usize) -> Result<BenchReport> {
+    bench_in::<R>(disks, BenchBox::PEER, steps, threads)
+}
+
+/// Runs `steps` timed steps on `threads` threads in precision `R`, in box `bx`.
+pub fn bench_in<R: Real>(
+    disks: &[PackedDisk],
+    bx: BenchBox,
+    steps: u64,
+    threads: usize,
+) -> Result<BenchReport> {
     if steps == 0 {
         return Err(CliError::bad("--steps", steps, "an integer >= 1"));
     }
@@ -238,7 +347,7 @@ pub fn bench<R: Real>(disks: &[PackedDisk], steps: u64, threads: usize) -> Resul
         .num_threads(threads)
         .build()
         .map_err(|e| CliError::Other(format!("cannot start {threads} threads: {e}")))?;
-    let mut w = build_world::<R>(disks, threads > 1)?;
+    let mut w = build_world_in::<R>(disks, bx, threads > 1)?;
     let rebuilds0 = w.rebuilds();
     let elapsed = pool.install(|| -> Result<f64> {
         let t0 = Instant::now();
@@ -248,7 +357,7 @@ pub fn bench<R: Real>(disks: &[PackedDisk], steps: u64, threads: usize) -> Resul
         Ok(t0.elapsed().as_secs_f64())
     })?;
     let stepped = w.steps();
-    let stress = axial_stress_mpa(&w);
+    let stress = axial_stress_mpa(&w, bx);
     let finite = stress.is_finite()
         && w.disks().iter().all(|d| {
             d.pos.x().is_finite()
@@ -271,6 +380,7 @@ pub fn bench<R: Real>(disks: &[PackedDisk], steps: u64, threads: usize) -> Resul
         threads,
         precision: R::NAME,
         rebuilds: w.rebuilds() - rebuilds0,
+        peak_memory_mb: peak_memory_mb(),
     })
 }
 
@@ -285,7 +395,8 @@ pub fn human(r: &BenchReport) -> String {
          wall_seconds               {:.3}\n\
          particle_steps_per_second  {:.4e}\n\
          mean_axial_stress_mpa      {:.6}\n\
-         neighbour rebuilds         {}\n",
+         neighbour rebuilds         {}\n\
+         peak_memory_mb             {}\n",
         r.particles,
         r.steps,
         r.precision,
@@ -294,6 +405,8 @@ pub fn human(r: &BenchReport) -> String {
         r.particle_steps_per_second,
         r.mean_axial_stress_mpa,
         r.rebuilds,
+        r.peak_memory_mb
+            .map_or("unknown".to_string(), |m| format!("{m:.1}")),
     )
 }
 
@@ -306,9 +419,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
         return Err(CliError::bad("--threads", a.threads, "an integer >= 1"));
     }
     let disks = read_packing(&a.packing)?;
+    let (disks, bx) = resize(&disks, a.size)?;
     let report = match a.precision {
-        Precision::F32 => bench::<f32>(&disks, a.steps, a.threads)?,
-        Precision::F64 => bench::<f64>(&disks, a.steps, a.threads)?,
+        Precision::F32 => bench_in::<f32>(&disks, bx, a.steps, a.threads)?,
+        Precision::F64 => bench_in::<f64>(&disks, bx, a.steps, a.threads)?,
     };
     debug_assert_eq!(report.precision, a.precision.name());
     if a.json {
@@ -380,6 +494,36 @@ mod tests {
         );
         let e = read_packing(Path::new("/nonexistent/packing.txt")).unwrap_err();
         assert_eq!(e.code(), 2);
+    }
+
+    #[test]
+    fn resizing_scales_the_count_with_the_area() {
+        // A regular lattice of disks filling the peer box: a crop to half size keeps about a
+        // quarter, a tile to twice the size about four times as many; all inside the new box.
+        let mut disks = Vec::new();
+        let r = 5e-4;
+        let (nx, ny) = ((WIDTH / (2.0 * r)) as usize, (HEIGHT / (2.0 * r)) as usize);
+        for j in 0..ny {
+            for i in 0..nx {
+                disks.push(PackedDisk {
+                    x: r + 2.0 * r * i as f64,
+                    y: r + 2.0 * r * j as f64,
+                    r,
+                });
+            }
+        }
+        let n = disks.len() as f64;
+        for size in [0.5, 2.0, 2.5] {
+            let (d, b) = resize(&disks, size).unwrap();
+            let ratio = d.len() as f64 / (n * size * size);
+            assert!((0.9..=1.05).contains(&ratio), "size {size}: ratio {ratio}");
+            assert!(d
+                .iter()
+                .all(|d| d.x + d.r <= b.width && d.y + d.r <= b.height && d.x >= d.r));
+        }
+        assert_eq!(resize(&disks, 1.0).unwrap().0.len(), disks.len());
+        assert_eq!(resize(&disks, 0.0).unwrap_err().code(), 2);
+        assert_eq!(resize(&disks, f64::NAN).unwrap_err().code(), 2);
     }
 
     #[test]
