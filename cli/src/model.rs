@@ -154,8 +154,13 @@ pub struct Preset {
     pub model: Model,
 }
 
-/// The porosity every preset is calibrated at (2D, area fraction of voids).
+/// The porosity genesis aims at by default (2D, area fraction of voids).
 pub const PRESET_POROSITY: f64 = 0.16;
+
+/// The porosity the default genesis achieves (seed 1: 0.1643, 0.1648 and 0.1641 for the three
+/// presets' specimens, fixtures/specimens/); the presets' ball density is set from it so that
+/// the default specimen's bulk density is Table 1's.
+pub const ACHIEVED_POROSITY: f64 = 0.1644;
 
 /// Presets calibrated at the default resolution (docs/calibration.md says how).
 pub const PRESETS: &[Preset] = &[
@@ -165,15 +170,15 @@ pub const PRESETS: &[Preset] = &[
             "poorly cemented sandstone, 10 % cement (Table 1: UCS 4.96 MPa, nu 0.243, 1792 kg/m3)",
         model: Model {
             emod: 1000.0,
-            kratio: 2.5,
+            kratio: 1.65,
             fric: 0.5,
             pb_emod: 1000.0,
-            pb_kratio: 2.5,
+            pb_kratio: 1.65,
             pb_rmul: 1.0,
-            pb_ten: 3.0,
-            pb_coh: 3.0,
+            pb_ten: 4.15,
+            pb_coh: 4.15,
             pb_fa: 30.0,
-            density: 1792.0 / (1.0 - PRESET_POROSITY),
+            density: 1792.0 / (1.0 - ACHIEVED_POROSITY),
             damping: 0.7,
         },
     },
@@ -183,15 +188,15 @@ pub const PRESETS: &[Preset] = &[
             "poorly cemented sandstone, 12 % cement (Table 1: UCS 7.34 MPa, nu 0.237, 1859 kg/m3)",
         model: Model {
             emod: 1300.0,
-            kratio: 2.5,
+            kratio: 1.65,
             fric: 0.5,
             pb_emod: 1300.0,
-            pb_kratio: 2.5,
+            pb_kratio: 1.65,
             pb_rmul: 1.0,
-            pb_ten: 4.5,
-            pb_coh: 4.5,
+            pb_ten: 6.3,
+            pb_coh: 6.3,
             pb_fa: 30.0,
-            density: 1859.0 / (1.0 - PRESET_POROSITY),
+            density: 1859.0 / (1.0 - ACHIEVED_POROSITY),
             damping: 0.7,
         },
     },
@@ -201,15 +206,15 @@ pub const PRESETS: &[Preset] = &[
             "poorly cemented sandstone, 14 % cement (Table 1: UCS 9.90 MPa, nu 0.231, 1913 kg/m3)",
         model: Model {
             emod: 1600.0,
-            kratio: 2.5,
+            kratio: 1.6,
             fric: 0.5,
             pb_emod: 1600.0,
-            pb_kratio: 2.5,
+            pb_kratio: 1.6,
             pb_rmul: 1.0,
-            pb_ten: 6.0,
-            pb_coh: 6.0,
+            pb_ten: 7.75,
+            pb_coh: 7.75,
             pb_fa: 30.0,
-            density: 1913.0 / (1.0 - PRESET_POROSITY),
+            density: 1913.0 / (1.0 - ACHIEVED_POROSITY),
             damping: 0.7,
         },
     },

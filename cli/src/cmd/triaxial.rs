@@ -10,10 +10,10 @@ use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Default axial strain rate, 1/s. Not yet demonstrated quasi-static at the default
-/// resolution: halving 0.5 -> 0.25 lowered the UCS by 5.7 %, 0.25 -> 0.125 by 2.7 %
-/// (docs/triaxial.md).
-pub const DEFAULT_STRAIN_RATE: f64 = 0.25;
+/// Default axial strain rate, 1/s: quasi-static at the default resolution, since halving it
+/// to 0.0625/s changed the UCS by -0.5 % (docs/triaxial.md; 0.25 -> 0.125 had changed it by
+/// -2.7 %).
+pub const DEFAULT_STRAIN_RATE: f64 = 0.125;
 /// Default largest axial strain.
 pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
 
