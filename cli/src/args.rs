@@ -188,3 +188,30 @@ pub fn create_dir(dir: &std::path::Path) -> Result<()> {
     std::fs::create_dir_all(dir)
         .map_err(|e| CliError::Other(format!("cannot create {}: {e}", dir.display())))
 }
+
+/// How a long run protects itself: checkpoints, and the time step's safety factor.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ControlArgs {
+    /// Write a checkpoint (checkpoint.bin in the output folder) every STEPS steps, for
+    /// `dem-cli resume DIR`; 0 = only at the start and on Ctrl-C.
+    #[arg(long, value_name = "STEPS", default_value_t = crate::checkpoint::DEFAULT_EVERY)]
+    pub checkpoint_every: u64,
+    /// Time step as a fraction of the critical one. Above 1 explicit integration diverges:
+    /// values up to 10 are accepted only to show what an unstable run reports.
+    #[arg(long, value_name = "FRACTION", default_value_t = dem_core::integrate::DEFAULT_SAFETY)]
+    pub dt_safety: f64,
+}
+
+impl ControlArgs {
+    /// Checks the values.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.dt_safety.is_finite() && self.dt_safety > 0.0 && self.dt_safety <= 10.0) {
+            return Err(CliError::bad(
+                "--dt-safety",
+                self.dt_safety,
+                "(0, 10] (0.8 is PFC's customary factor; above 1 is unstable)",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -1,7 +1,8 @@
 //! Errors of the front end and their exit codes.
 //!
 //! Bad input is exit code 2 with one line naming the field, the value and the accepted range;
-//! a numerical instability is exit code 3; anything else (I/O) is 1.
+//! a numerical instability is exit code 3; an interruption (Ctrl-C, after the checkpoint is
+//! written) is 130, the shell's code for SIGINT; anything else (I/O) is 1.
 
 use std::fmt;
 
@@ -14,6 +15,8 @@ pub enum CliError {
     Unstable(String),
     /// An I/O or internal failure (exit 1).
     Other(String),
+    /// Interrupted by the user, with the run checkpointed (exit 130).
+    Interrupted(String),
 }
 
 impl CliError {
@@ -23,6 +26,7 @@ impl CliError {
             CliError::Input(_) => 2,
             CliError::Unstable(_) => 3,
             CliError::Other(_) => 1,
+            CliError::Interrupted(_) => 130,
         }
     }
 
@@ -35,7 +39,10 @@ impl CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CliError::Input(m) | CliError::Unstable(m) | CliError::Other(m) => f.write_str(m),
+            CliError::Input(m)
+            | CliError::Unstable(m)
+            | CliError::Other(m)
+            | CliError::Interrupted(m) => f.write_str(m),
         }
     }
 }

@@ -3,9 +3,11 @@
 
 pub mod args;
 pub mod bench;
+pub mod checkpoint;
 pub mod cmd;
 pub mod error;
 pub mod genesis;
+pub mod interrupt;
 pub mod lab;
 pub mod model;
 pub mod output;

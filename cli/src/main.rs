@@ -24,6 +24,8 @@ enum Command {
     Triaxial(dem_cli::cmd::triaxial::TriaxialArgs),
     /// Unconfined compression (UCS): the triaxial test at 0 MPa.
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
+    /// Continue a checkpointed run (triaxial, uniaxial) in its output folder.
+    Resume(dem_cli::cmd::resume::ResumeArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
     Bench(dem_cli::bench::BenchArgs),
 }
@@ -42,6 +44,7 @@ fn main() -> ExitCode {
         Command::Pack(a) => dem_cli::cmd::pack::run(&a),
         Command::Triaxial(a) => dem_cli::cmd::triaxial::run("triaxial", a.confining, &a.test),
         Command::Uniaxial(a) => dem_cli::cmd::triaxial::run("uniaxial", 0.0, &a),
+        Command::Resume(a) => dem_cli::cmd::resume::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -49,7 +49,7 @@ pub mod storage;
 pub mod world;
 
 pub use real::{Real, Vector};
-pub use world::{World, WorldConfig};
+pub use world::{RestoreError, World, WorldConfig, WorldState};
 
 /// The names most programs need.
 pub mod prelude {
@@ -64,5 +64,5 @@ pub mod prelude {
     #[cfg(feature = "std")]
     pub use crate::storage::Heap;
     pub use crate::storage::{Buffer, CapacityError, Fixed, Storage};
-    pub use crate::world::{World, WorldConfig};
+    pub use crate::world::{World, WorldConfig, WorldState};
 }

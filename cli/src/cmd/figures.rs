@@ -2,7 +2,7 @@
 
 use super::triaxial::Summary;
 use crate::error::Result;
-use crate::lab::triaxial::TriaxialResult;
+use crate::lab::triaxial::{Snapshot, TriaxialResult};
 use crate::output::{atomic, plot, vtk};
 use std::path::Path;
 
@@ -51,35 +51,54 @@ pub fn triaxial(
         bands: &[],
     };
     atomic::write(&dir.join("plot.svg"), plot::svg(&chart).as_bytes())?;
+    for (k, snap) in r.snapshots.iter().enumerate() {
+        snapshot(dir, k, snap)?;
+    }
     if !r.snapshots.is_empty() {
-        let mut entries = Vec::new();
-        for (k, s) in r.snapshots.iter().enumerate() {
-            let disks: Vec<vtk::SnapshotDisk> = s
-                .disks
-                .iter()
-                .map(|d| vtk::SnapshotDisk {
-                    x: d[0],
-                    y: d[1],
-                    r: d[2],
-                    vx: d[3],
-                    vy: d[4],
-                    rot: d[5],
-                    spin: d[6],
-                })
-                .collect();
-            let bonds: Vec<vtk::SnapshotBond> = s
-                .bonds
-                .iter()
-                .map(|&(i, j, kind)| vtk::SnapshotBond { i, j, kind })
-                .collect();
-            let file = format!("snapshot-{k:04}.vtp");
-            atomic::write(
-                &dir.join(&file),
-                vtk::vtp(&disks, &bonds, s.time).as_bytes(),
-            )?;
-            entries.push((s.time, file));
-        }
-        atomic::write(&dir.join("snapshots.pvd"), vtk::pvd(&entries).as_bytes())?;
+        let times: Vec<f64> = r.snapshots.iter().map(|s| s.time).collect();
+        self::series(dir, &times)?;
     }
     Ok(())
+}
+
+/// The file name of snapshot `k`.
+pub fn snapshot_name(k: usize) -> String {
+    format!("snapshot-{k:04}.vtp")
+}
+
+/// Writes snapshot `k` as `snapshot-NNNN.vtp` (as it is taken, so that a long run does not
+/// hold its snapshots in memory or in its checkpoints).
+pub fn snapshot(dir: &Path, k: usize, s: &Snapshot) -> Result<()> {
+    let disks: Vec<vtk::SnapshotDisk> = s
+        .disks
+        .iter()
+        .map(|d| vtk::SnapshotDisk {
+            x: d[0],
+            y: d[1],
+            r: d[2],
+            vx: d[3],
+            vy: d[4],
+            rot: d[5],
+            spin: d[6],
+        })
+        .collect();
+    let bonds: Vec<vtk::SnapshotBond> = s
+        .bonds
+        .iter()
+        .map(|&(i, j, kind)| vtk::SnapshotBond { i, j, kind })
+        .collect();
+    atomic::write(
+        &dir.join(snapshot_name(k)),
+        vtk::vtp(&disks, &bonds, s.time).as_bytes(),
+    )
+}
+
+/// Writes `snapshots.pvd`, the series of the snapshots taken at `times` (s).
+pub fn series(dir: &Path, times: &[f64]) -> Result<()> {
+    let entries: Vec<(f64, String)> = times
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| (t, snapshot_name(k)))
+        .collect();
+    atomic::write(&dir.join("snapshots.pvd"), vtk::pvd(&entries).as_bytes())
 }

@@ -2,4 +2,5 @@
 
 pub mod figures;
 pub mod pack;
+pub mod resume;
 pub mod triaxial;

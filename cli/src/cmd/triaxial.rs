@@ -1,12 +1,21 @@
-//! `dem-cli triaxial` and `dem-cli uniaxial`: flags, the run, and its outputs.
+//! `dem-cli triaxial` and `dem-cli uniaxial`: flags, the run, and its outputs; and their
+//! `dem-cli resume`.
+//!
+//! The run is checkpointed into its output folder (crate::checkpoint): at the start, every
+//! `--checkpoint-every` steps and on Ctrl-C. A resumed run continues from the checkpoint's
+//! exact step and writes the same bytes as a run never stopped, `wall_seconds` apart.
 
-use crate::args::{create_dir, output_dir, ModelArgs, Precision, RunArgs, SpecimenArgs};
+use crate::args::{create_dir, output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
-use crate::lab::triaxial::{self, summarise, TriaxialConfig, TriaxialResult};
+use crate::lab::triaxial::{
+    summarise, Controls, DriverState, Event, Test, TriaxialConfig, TriaxialResult,
+};
 use crate::model::Model;
 use crate::output::{atomic, csv};
 use crate::specimen::Specimen;
-use serde::Serialize;
+use dem_core::Real;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -48,6 +57,9 @@ pub struct TestArgs {
     /// The specimen, loaded or packed.
     #[command(flatten)]
     pub specimen: SpecimenArgs,
+    /// Checkpoints and the time step's safety factor.
+    #[command(flatten)]
+    pub control: ControlArgs,
 }
 
 /// Flags of `dem-cli triaxial`.
@@ -91,6 +103,11 @@ pub struct Summary {
     pub strain_rate_per_s: f64,
     /// Why the run stopped.
     pub stop_reason: String,
+    /// Whether the run went to its end: false for a run interrupted or stopped as unstable,
+    /// whose curve then ends where `status` says.
+    pub complete: bool,
+    /// `complete`, or where and why the outputs end and what to do.
+    pub status: String,
     /// Wall-clock seconds of the run (genesis included when it packed its own specimen).
     pub wall_seconds: f64,
     /// `f32` or `f64`.
@@ -115,6 +132,27 @@ pub struct ModelBlock {
     pub params: Model,
     /// Active effects as `name=value` (none in the baseline).
     pub effects: Vec<String>,
+}
+
+/// Everything a run needs, saved in its checkpoints so that `resume` needs nothing else.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Job {
+    /// `triaxial` or `uniaxial`.
+    name: String,
+    confining_mpa: f64,
+    label: String,
+    cfg: TriaxialConfig,
+    controls: Controls,
+    json: bool,
+    /// `f32` or `f64`.
+    precision: String,
+    model: Model,
+    /// The specimen file's text (exact: it round-trips bit for bit).
+    specimen: String,
+    packed: bool,
+    checkpoint_every: u64,
+    /// Wall-clock seconds spent before the last checkpoint (runs and resumes added up).
+    elapsed_s: f64,
 }
 
 /// Runs a compression test at `confining` MPa; `name` is `triaxial` or `uniaxial`.
@@ -144,6 +182,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         return Err(CliError::bad("--snapshots", a.snapshots, "0 to 1000"));
     }
     a.run.validate()?;
+    a.control.validate()?;
     let model = a.model.resolve()?;
     let label = if name == "uniaxial" {
         "uniaxial".to_string()
@@ -155,34 +194,182 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         a.specimen.pack_config(&model, &a.run)?;
     }
     let (spec, packed) = a.specimen.obtain(&model, &a.run)?;
-    let cfg = TriaxialConfig {
-        confining: confining * 1e6,
-        strain_rate: a.strain_rate,
-        max_strain: a.max_strain,
-        output_every: a.output_every,
-        threads: a.run.threads,
-        seed: a.run.seed,
-        snapshots: a.snapshots,
-    };
-    let bar = crate::progress::bar(a.max_strain, "axial strain");
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.run.threads)
-        .build()
-        .map_err(|e| CliError::Other(format!("cannot start {} threads: {e}", a.run.threads)))?;
-    let result = pool.install(|| {
-        let report = |e: f64, _max: f64, q: f64| {
-            crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6))
-        };
-        match a.run.precision {
-            Precision::F32 => triaxial::run::<f32>(&spec, &model, &cfg, report),
-            Precision::F64 => triaxial::run::<f64>(&spec, &model, &cfg, report),
-        }
-    })?;
-    bar.finish_and_clear();
-    let s = summarise(&result.curve);
-    let summary = Summary {
-        test: name.to_string(),
+    let job = Job {
+        name: name.to_string(),
         confining_mpa: confining,
+        label,
+        cfg: TriaxialConfig {
+            confining: confining * 1e6,
+            strain_rate: a.strain_rate,
+            max_strain: a.max_strain,
+            output_every: a.output_every,
+            threads: a.run.threads,
+            seed: a.run.seed,
+            snapshots: a.snapshots,
+        },
+        controls: Controls {
+            dt_safety: a.control.dt_safety,
+        },
+        json: a.json,
+        precision: a.run.precision.name().to_string(),
+        model,
+        specimen: spec.to_text(),
+        packed,
+        checkpoint_every: a.control.checkpoint_every,
+        elapsed_s: 0.0,
+    };
+    execute(&dir, job, spec, None, started)
+}
+
+/// Continues the run checkpointed in `dir` (called by `dem-cli resume`).
+pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
+    let started = Instant::now();
+    let job: Job = checkpoint::decode(&c.config, "configuration")?;
+    let st: DriverState = checkpoint::decode(&c.driver, "driver state")?;
+    let spec = Specimen::parse(&job.specimen, "the checkpoint's specimen")?;
+    execute(dir, job, spec, Some((c.world, st)), started)
+}
+
+fn execute(
+    dir: &Path,
+    job: Job,
+    spec: Specimen,
+    from: Option<(Vec<u8>, DriverState)>,
+    started: Instant,
+) -> Result<()> {
+    let threads = job.cfg.threads;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CliError::Other(format!("cannot start {threads} threads: {e}")))?;
+    pool.install(|| match job.precision.as_str() {
+        "f32" => drive::<f32>(dir, &job, &spec, from, started),
+        _ => drive::<f64>(dir, &job, &spec, from, started),
+    })
+}
+
+/// Writes a checkpoint of `t` into `dir`.
+fn save<R: Real>(dir: &Path, job: &Job, t: &Test<R>, started: Instant) -> Result<()> {
+    let mut job = job.clone();
+    job.elapsed_s += started.elapsed().as_secs_f64();
+    checkpoint::write(
+        dir,
+        &Checkpoint {
+            command: job.name.clone(),
+            step: t.steps(),
+            config: checkpoint::encode(&job)?,
+            world: checkpoint::world_bytes(t.world())?,
+            driver: checkpoint::encode(t.state())?,
+        },
+    )
+}
+
+fn drive<R: Real>(
+    dir: &Path,
+    job: &Job,
+    spec: &Specimen,
+    from: Option<(Vec<u8>, DriverState)>,
+    started: Instant,
+) -> Result<()> {
+    let fresh = from.is_none();
+    let mut t = match from {
+        None => Test::<R>::new(spec, &job.model, &job.cfg, job.controls)?,
+        Some((world, st)) => {
+            Test::<R>::resume(spec, &job.model, &job.cfg, job.controls, &world, st)?
+        }
+    };
+    if fresh {
+        // Only now, with every input checked and the world built, does the folder appear.
+        create_dir(dir)?;
+        if job.packed {
+            atomic::write(&dir.join("specimen.txt"), job.specimen.as_bytes())?;
+        }
+        save(dir, job, &t, started)?;
+    } else {
+        checkpoint::clean_temporaries(dir)?;
+        eprintln!(
+            "resuming {} in {} at step {}",
+            job.name,
+            dir.display(),
+            t.steps()
+        );
+    }
+    crate::interrupt::install();
+    let bar = crate::progress::bar(job.cfg.max_strain, "axial strain");
+    let mut failed: Option<CliError> = None;
+    let mut events = |e: Event| match e {
+        Event::Point(e, _, q) => crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6)),
+        Event::Snapshot(k, s) => {
+            if let Err(e) = super::figures::snapshot(dir, k, &s) {
+                failed.get_or_insert(e);
+            }
+        }
+    };
+    let every = job.checkpoint_every;
+    let outcome = loop {
+        if t.done() {
+            break Ok(());
+        }
+        if let Err(e) = t.tick(&mut events) {
+            break Err(e);
+        }
+        if every > 0 && t.steps() % every == 0 {
+            save(dir, job, &t, started)?;
+        }
+        if crate::interrupt::requested() {
+            save(dir, job, &t, started)?;
+            break Err(CliError::Interrupted(format!(
+                "interrupted at step {}: checkpoint written; continue with `dem-cli resume {}`",
+                t.steps(),
+                dir.display()
+            )));
+        }
+    };
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    bar.finish_and_clear();
+    let wall = job.elapsed_s + started.elapsed().as_secs_f64();
+    let result = t.result();
+    let (complete, status) = match &outcome {
+        Ok(()) => (true, "complete".to_string()),
+        Err(e) => (false, e.to_string()),
+    };
+    let summary = summary(job, spec, &result, wall, complete, status);
+    write_outputs(
+        dir,
+        &job.label,
+        &job.name,
+        job.confining_mpa,
+        &result,
+        &summary,
+        None,
+    )?;
+    if !t.snapshot_times().is_empty() {
+        super::figures::series(dir, t.snapshot_times())?;
+    }
+    match outcome {
+        // An unstable run would only repeat itself from its checkpoint.
+        Ok(()) | Err(CliError::Unstable(_)) => checkpoint::remove(dir)?,
+        Err(_) => {}
+    }
+    outcome?;
+    print_summary(dir, job, &summary)
+}
+
+fn summary(
+    job: &Job,
+    spec: &Specimen,
+    result: &TriaxialResult,
+    wall_seconds: f64,
+    complete: bool,
+    status: String,
+) -> Summary {
+    let s = summarise(&result.curve);
+    let model = job.model;
+    Summary {
+        test: job.name.clone(),
+        confining_mpa: job.confining_mpa,
         peak_deviatoric_mpa: s.peak_q / 1e6,
         axial_strain_at_peak: s.strain_at_peak,
         youngs_modulus_mpa: s.youngs_modulus / 1e6,
@@ -192,32 +379,27 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         bonds: result.bonds,
         steps: result.steps,
         dt_s: result.dt,
-        strain_rate_per_s: a.strain_rate,
+        strain_rate_per_s: job.cfg.strain_rate,
         stop_reason: result.stop_reason.to_string(),
-        wall_seconds: started.elapsed().as_secs_f64(),
-        precision: a.run.precision.name().to_string(),
-        threads: a.run.threads,
-        seed: a.run.seed,
+        complete,
+        status,
+        wall_seconds,
+        precision: job.precision.clone(),
+        threads: job.cfg.threads,
+        seed: job.cfg.seed,
         porosity: spec.porosity,
         bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
         model: ModelBlock {
             params: model,
             effects: Vec::new(),
         },
-    };
-    create_dir(&dir)?;
-    write_outputs(
-        &dir,
-        &label,
-        name,
-        confining,
-        &result,
-        &summary,
-        if packed { Some(&spec) } else { None },
-    )?;
-    let json =
-        serde_json::to_string_pretty(&summary).map_err(|e| CliError::Other(e.to_string()))?;
-    if a.json {
+    }
+}
+
+fn print_summary(dir: &Path, job: &Job, summary: &Summary) -> Result<()> {
+    let json = serde_json::to_string_pretty(summary).map_err(|e| CliError::Other(e.to_string()))?;
+    let (name, confining) = (&job.name, job.confining_mpa);
+    if job.json {
         println!("{json}");
     } else {
         println!(

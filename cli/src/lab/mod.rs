@@ -78,6 +78,11 @@ pub fn add_box_walls<R: Real, L: ContactLaw<R>>(
 /// Sets the time step to PFC's safety factor times the critical one of the current contacts,
 /// with new contacts allowed for by counting every disk as having at least four.
 pub fn set_time_step<R: Real>(w: &mut LabWorld<R>, model: &Model) -> Result<()> {
+    set_time_step_with(w, model, dem_core::integrate::DEFAULT_SAFETY)
+}
+
+/// [`set_time_step`] with the safety factor `safety` (the fraction of the critical step).
+pub fn set_time_step_with<R: Real>(w: &mut LabWorld<R>, model: &Model, safety: f64) -> Result<()> {
     let crit = w.critical_dt()?;
     // A disk that gains contacts while loading stiffens; bound it by 4 bonded contacts.
     let rmin = w
@@ -91,6 +96,6 @@ pub fn set_time_step<R: Real>(w: &mut LabWorld<R>, model: &Model) -> Result<()> 
             + model.pb_emod * model.pb_rmul * (1.0 + 1.0 / model.pb_kratio));
     let bound = (m_min / k4).sqrt();
     let crit = crit.map_or(bound, |c| c.f64().min(bound));
-    w.config.dt = R::of(dem_core::integrate::DEFAULT_SAFETY * crit);
+    w.config.dt = R::of(safety * crit);
     Ok(())
 }

@@ -11,15 +11,23 @@
 //! twice the strain at peak plus 0.5 % (the post-peak curve has been followed as far again as
 //! the pre-peak one).
 
-use super::{add_box_walls, build_world, set_time_step, LabWorld};
+//!
+//! The run is a state machine ([`Test`]): one [`Test::tick`] is one time step plus its
+//! bookkeeping, and everything that decides the future lives either in the world or in
+//! [`DriverState`], so a checkpoint taken between two ticks resumes to the same bits. Every
+//! [`CHECK_EVERY`] steps, and before every curve point, a stability check looks for
+//! non-finite values, disks that passed through a wall, and energy made from nothing.
+
+use super::{add_box_walls, build_world, set_time_step_with, LabWorld, CONTACTS_PER_DISK};
 use crate::error::{CliError, Result};
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};
 use dem_core::measure;
 use dem_core::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// Settings of one compression test (SI).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TriaxialConfig {
     /// Confining stress, Pa (0 for UCS).
     pub confining: f64,
@@ -47,7 +55,7 @@ pub const RAMP_STRAIN: f64 = 2.5e-4;
 const SERVO_ALPHA: f64 = 0.5;
 
 /// One row of `curve.csv` (SI inside).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CurvePoint {
     /// Axial strain (compression positive).
     pub axial_strain: f64,
@@ -168,6 +176,7 @@ pub fn summarise(curve: &[CurvePoint]) -> CurveSummary {
 /// Lateral strain from the disks of the middle half (in height) of the specimen: the slope of
 /// horizontal displacement against initial horizontal position, by least squares. It is the
 /// mean lateral strain of that region, insensitive to a few disks spalling off the sides.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct LateralGauge {
     members: Vec<(usize, f64)>,
     mean_x: f64,
@@ -220,7 +229,7 @@ impl LateralGauge {
 }
 
 /// Running sums of the wall readings between two curve points.
-#[derive(Default)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 struct Meter {
     count: u64,
     s1: f64,
@@ -248,11 +257,10 @@ const LEFT: usize = 3;
 /// The loading frame's servo: proportional-integral on each wall's stress. The proportional
 /// part is PFC's (remove `SERVO_ALPHA` of the force error per step); the integral part supplies
 /// the steady velocity a dilating specimen needs, which a proportional servo can only get from
-/// a standing error.
+/// a standing error. Its integrals are state and live in [`DriverState`].
 struct Frame {
     kn: f64,
     vmax: f64,
-    integral: [f64; 4],
 }
 
 /// Per-step gain of the servo's integral part.
@@ -260,8 +268,10 @@ const SERVO_INTEGRAL: f64 = 2e-3;
 
 impl Frame {
     /// Servo velocity of wall `k` (along its inward normal) for a target stress.
+    #[allow(clippy::too_many_arguments)]
     fn servo<R: Real>(
-        &mut self,
+        &self,
+        integral: &mut [f64; 4],
         w: &LabWorld<R>,
         k: usize,
         target: f64,
@@ -282,12 +292,12 @@ impl Frame {
         let err = target * len - f;
         // Move in (positive) when the wall carries too little; none touching: approach.
         if contacts == 0 {
-            self.integral[k] = 0.0;
+            integral[k] = 0.0;
             return self.vmax;
         }
         let p = SERVO_ALPHA * err / (self.kn * contacts as f64 * dt);
-        self.integral[k] = (self.integral[k] + SERVO_INTEGRAL * p).clamp(-self.vmax, self.vmax);
-        (p + self.integral[k]).clamp(-self.vmax, self.vmax)
+        integral[k] = (integral[k] + SERVO_INTEGRAL * p).clamp(-self.vmax, self.vmax);
+        (p + integral[k]).clamp(-self.vmax, self.vmax)
     }
 }
 
@@ -353,6 +363,572 @@ fn snapshot<R: Real>(w: &LabWorld<R>, axial_strain: f64) -> Snapshot {
     }
 }
 
+/// Steps between two stability checks (also made before every curve point). A diverging
+/// explicit integration grows by a factor per step, so a few hundred steps separate its first
+/// visible growth from overflow; a check costs about a third of a step.
+pub const CHECK_EVERY: u64 = 256;
+/// Most steps of consolidation before loading starts regardless.
+const MAX_CONSOLIDATION: u32 = 200_000;
+/// Consecutive steps within 1 % of the target that end consolidation.
+const SETTLED_STEPS: u32 = 200;
+/// Energy held by the assembly may exceed the energy put in (initial plus the walls' work) by
+/// this factor before the run counts as blown up. Physically it never exceeds it (damping,
+/// friction and breaking bonds only dissipate); the margin covers the first-order bookkeeping
+/// of the walls' work.
+pub const ENERGY_BLOWUP: f64 = 2.0;
+
+/// Run controls that are not part of the physical test.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Controls {
+    /// Time step as a fraction of the critical one (PFC's 0.8; above 1 integration diverges).
+    pub dt_safety: f64,
+}
+
+impl Default for Controls {
+    fn default() -> Self {
+        Controls {
+            dt_safety: dem_core::integrate::DEFAULT_SAFETY,
+        }
+    }
+}
+
+/// Which stop rule ended the run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Stop {
+    /// `--max-strain` reached.
+    MaxStrain,
+    /// Post-peak q below 30 % of the peak.
+    Fell,
+    /// Post-peak strain twice the strain at peak plus 0.5 %.
+    Far,
+}
+
+impl Stop {
+    /// The text `summary.json` records.
+    pub fn text(self) -> &'static str {
+        match self {
+            Stop::MaxStrain => "reached --max-strain",
+            Stop::Fell => "post-peak: q fell below 30 % of the peak",
+            Stop::Far => "post-peak: strain reached twice the strain at peak plus 0.5 %",
+        }
+    }
+}
+
+/// Where the test is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+enum Phase {
+    /// All four walls servoed to the isotropic stress.
+    Consolidating {
+        /// Steps of consolidation so far.
+        iterations: u32,
+        /// Consecutive steps within 1 % of the target.
+        settled: u32,
+    },
+    /// Platens moving.
+    Loading,
+    /// A stop rule ended the run.
+    Done(Stop),
+    /// The stability check failed (the message says where and why).
+    Unstable(String),
+}
+
+/// The driver's own state: with the world's, everything that decides the rest of the run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DriverState {
+    phase: Phase,
+    integral: [f64; 4],
+    bonds: usize,
+    consolidation_steps: u64,
+    gauge: Option<LateralGauge>,
+    w0: f64,
+    h0: f64,
+    curve: Vec<CurvePoint>,
+    snapshot_times: Vec<f64>,
+    next_snap: f64,
+    peak_q: f64,
+    peak_strain: f64,
+    since: u64,
+    meter: Meter,
+    /// Energy held at the start, J.
+    energy0: f64,
+    /// Work done on the disks by the walls' imposed motion so far, J.
+    work: f64,
+    /// Step of the last passed stability check.
+    checked_step: u64,
+}
+
+/// What a tick reports.
+#[derive(Debug)]
+pub enum Event {
+    /// A curve point was recorded: axial strain, the largest axial strain, q (Pa).
+    Point(f64, f64, f64),
+    /// Snapshot number `k` was taken.
+    Snapshot(usize, Snapshot),
+}
+
+/// One compression test in progress.
+pub struct Test<R: Real> {
+    w: LabWorld<R>,
+    cfg: TriaxialConfig,
+    controls: Controls,
+    width: f64,
+    height: f64,
+    frame: Frame,
+    platen_v: f64,
+    dt: f64,
+    ramp_steps: f64,
+    steps_per_point: u64,
+    snap_every: f64,
+    unconfined: bool,
+    particles: usize,
+    st: DriverState,
+}
+
+fn rectangle(spec: &Specimen) -> Result<(f64, f64)> {
+    let Shape::Rectangle { width, height } = spec.shape else {
+        return Err(CliError::Input(
+            "a compression test needs a rectangular specimen (this one is an annulus)".into(),
+        ));
+    };
+    Ok((width * 1e-3, height * 1e-3))
+}
+
+impl<R: Real> Test<R> {
+    /// Builds the world from the specimen and sets up the machine, ready for the first tick.
+    pub fn new(
+        spec: &Specimen,
+        model: &Model,
+        cfg: &TriaxialConfig,
+        controls: Controls,
+    ) -> Result<Self> {
+        let (width, height) = rectangle(spec)?;
+        let mut w = build_world::<R>(spec, model, cfg.threads, cfg.seed)?;
+        let bonds = measure::bonds(&w).intact;
+        add_box_walls(&mut w, width, height, model.wall_params::<R>(0.0))?;
+        set_time_step_with(&mut w, model, controls.dt_safety)?;
+        let energy0 = measure::energy(&w).total();
+        let st = DriverState {
+            phase: Phase::Consolidating {
+                iterations: 0,
+                settled: 0,
+            },
+            integral: [0.0; 4],
+            bonds,
+            consolidation_steps: 0,
+            gauge: None,
+            w0: 0.0,
+            h0: 0.0,
+            curve: Vec::new(),
+            snapshot_times: Vec::new(),
+            next_snap: 0.0,
+            peak_q: f64::MIN,
+            peak_strain: 0.0,
+            since: 0,
+            meter: Meter::default(),
+            energy0,
+            work: 0.0,
+            checked_step: 0,
+        };
+        Ok(Self::assemble(w, spec, model, cfg, controls, st))
+    }
+
+    /// Rebuilds a test from a checkpoint: the world's state ([`crate::checkpoint::world_bytes`])
+    /// and the driver's. `spec`, `model`, `cfg` and `controls` must be the original ones.
+    pub fn resume(
+        spec: &Specimen,
+        model: &Model,
+        cfg: &TriaxialConfig,
+        controls: Controls,
+        world: &[u8],
+        st: DriverState,
+    ) -> Result<Self> {
+        rectangle(spec)?;
+        let n = spec.disks.len();
+        let wc = WorldConfig::new(R::of(1e-9), R::ZERO);
+        let mut w = LabWorld::<R>::new(wc, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;
+        w.parallel = cfg.threads > 1;
+        crate::checkpoint::restore_world(&mut w, world)?;
+        if w.disks().len() != n || w.walls().len() != 4 {
+            return Err(CliError::Input(format!(
+                "checkpoint world holds {} disks and {} walls, the specimen {n} disks and a box of 4",
+                w.disks().len(),
+                w.walls().len()
+            )));
+        }
+        Ok(Self::assemble(w, spec, model, cfg, controls, st))
+    }
+
+    fn assemble(
+        w: LabWorld<R>,
+        spec: &Specimen,
+        model: &Model,
+        cfg: &TriaxialConfig,
+        controls: Controls,
+        st: DriverState,
+    ) -> Self {
+        let (width, height) = rectangle(spec).expect("checked by the caller");
+        let dt = w.config.dt.f64();
+        let platen_v = cfg.strain_rate * height / 2.0;
+        let frame = Frame {
+            kn: model.wall_params::<R>(0.0).kn.f64(),
+            vmax: (10.0 * platen_v).max(0.05),
+        };
+        Test {
+            cfg: *cfg,
+            controls,
+            width,
+            height,
+            frame,
+            platen_v,
+            dt,
+            ramp_steps: (2.0 * RAMP_STRAIN / (cfg.strain_rate * dt)).max(1.0),
+            steps_per_point: ((cfg.output_every / (cfg.strain_rate * dt)).ceil() as u64).max(1),
+            snap_every: if cfg.snapshots > 0 {
+                cfg.max_strain / cfg.snapshots as f64
+            } else {
+                f64::INFINITY
+            },
+            unconfined: cfg.confining == 0.0,
+            particles: spec.disks.len(),
+            w,
+            st,
+        }
+    }
+
+    /// The world (for checkpoints and measurements).
+    pub fn world(&self) -> &LabWorld<R> {
+        &self.w
+    }
+
+    /// The driver's state (for checkpoints).
+    pub fn state(&self) -> &DriverState {
+        &self.st
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.w.steps()
+    }
+
+    /// Whether the run has ended (a stop rule, or an instability).
+    pub fn done(&self) -> bool {
+        matches!(self.st.phase, Phase::Done(_) | Phase::Unstable(_))
+    }
+
+    /// The time step, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// One step of the test and its bookkeeping. An instability is an [`CliError::Unstable`]
+    /// naming the step, the likely cause and the fix; the curve so far stays valid.
+    pub fn tick(&mut self, events: &mut impl FnMut(Event)) -> Result<()> {
+        match self.st.phase.clone() {
+            Phase::Consolidating {
+                iterations,
+                settled,
+            } => self.consolidate(iterations, settled),
+            Phase::Loading => self.load(events),
+            Phase::Done(_) => Ok(()),
+            Phase::Unstable(m) => Err(CliError::Unstable(m)),
+        }
+    }
+
+    /// Steps the world once and books the walls' work: the force of this step times the
+    /// displacement the walls then make (their imposed velocity times dt).
+    fn step_world(&mut self) -> Result<()> {
+        self.w.step()?;
+        for wall in self.w.walls() {
+            let f = wall.force;
+            let v = wall.vel;
+            // `force` is what the disks do to the wall; the wall does the opposite to them.
+            self.st.work -= (f.x().f64() * v.x().f64() + f.y().f64() * v.y().f64()) * self.dt;
+        }
+        if self.w.steps() % CHECK_EVERY == 0 {
+            self.check()?;
+        }
+        Ok(())
+    }
+
+    fn consolidate(&mut self, iterations: u32, settled: u32) -> Result<()> {
+        let iso = self.cfg.confining.max(SEATING_STRESS);
+        let n = wall_contact_counts(&self.w);
+        for (k, &contacts) in n.iter().enumerate() {
+            let v = self
+                .frame
+                .servo(&mut self.st.integral, &self.w, k, iso, contacts, self.dt);
+            self.w.walls_mut()[k].vel = inward::<R>(k, v);
+        }
+        self.step_world()?;
+        let (s1, s3, _, _) = stresses(&self.w);
+        if !(s1.is_finite() && s3.is_finite()) {
+            return Err(self.unstable("a non-finite wall stress during consolidation".into()));
+        }
+        let ok = (s1 - iso).abs() <= 0.01 * iso && (s3 - iso).abs() <= 0.01 * iso;
+        let settled = if ok { settled + 1 } else { 0 };
+        let iterations = iterations + 1;
+        if settled >= SETTLED_STEPS || iterations >= MAX_CONSOLIDATION {
+            self.start_loading();
+        } else {
+            self.st.phase = Phase::Consolidating {
+                iterations,
+                settled,
+            };
+        }
+        Ok(())
+    }
+
+    fn start_loading(&mut self) {
+        let w = &mut self.w;
+        self.st.consolidation_steps = w.steps();
+        if self.unconfined {
+            // A UCS specimen stands free: the side walls step far away and are not servoed again.
+            let far = 10.0 * self.width;
+            w.walls_mut()[LEFT].translate(point::<R>(-far, 0.0));
+            w.walls_mut()[RIGHT].translate(point::<R>(far, 0.0));
+            for k in [LEFT, RIGHT] {
+                w.walls_mut()[k].vel = point::<R>(0.0, 0.0);
+            }
+        }
+        self.st.gauge = Some(LateralGauge::new(w, self.height));
+        let (_, _, w0, h0) = stresses(w);
+        self.st.w0 = w0;
+        self.st.h0 = h0;
+        self.st.meter = Meter::default();
+        let (s1, s3, wdt, hgt) = stresses(w);
+        self.st.meter.add(s1, s3, (h0 - hgt) / h0, wdt);
+        self.st.phase = Phase::Loading;
+    }
+
+    fn load(&mut self, events: &mut impl FnMut(Event)) -> Result<()> {
+        if self.st.since == 0 {
+            if let Some(stop) = self.record(events)? {
+                self.st.phase = Phase::Done(stop);
+                if self.cfg.snapshots > 0 {
+                    let e = self.st.curve.last().map_or(0.0, |p| p.axial_strain);
+                    self.take_snapshot(e, events);
+                }
+                return Ok(());
+            }
+        }
+        let n = wall_contact_counts(&self.w);
+        // The platens accelerate smoothly: a sudden start sends a stress wave of rho c v
+        // through the specimen that a quasi-static test must not see.
+        let ramp =
+            ((self.w.steps() - self.st.consolidation_steps) as f64 / self.ramp_steps).min(1.0);
+        let w = &mut self.w;
+        w.walls_mut()[BOTTOM].vel = inward::<R>(BOTTOM, self.platen_v * ramp);
+        w.walls_mut()[TOP].vel = inward::<R>(TOP, self.platen_v * ramp);
+        if !self.unconfined {
+            for k in [LEFT, RIGHT] {
+                let v = self.frame.servo(
+                    &mut self.st.integral,
+                    &self.w,
+                    k,
+                    self.cfg.confining,
+                    n[k],
+                    self.dt,
+                );
+                self.w.walls_mut()[k].vel = inward::<R>(k, v);
+            }
+        }
+        self.step_world()?;
+        let (s1, s3, wdt, hgt) = stresses(&self.w);
+        let h0 = self.st.h0;
+        self.st.meter.add(s1, s3, (h0 - hgt) / h0, wdt);
+        self.st.since = (self.st.since + 1) % self.steps_per_point;
+        Ok(())
+    }
+
+    fn take_snapshot(&mut self, strain: f64, events: &mut impl FnMut(Event)) {
+        let s = snapshot(&self.w, strain);
+        self.st.snapshot_times.push(s.time);
+        events(Event::Snapshot(self.st.snapshot_times.len() - 1, s));
+    }
+
+    /// Records a curve point; returns the stop rule that ends the run, if one does.
+    fn record(&mut self, events: &mut impl FnMut(Event)) -> Result<Option<Stop>> {
+        // Each point is the mean over the steps since the last one (a gauge's averaging
+        // window), so that one step's rattle at a failure event does not stand for the curve.
+        let m = std::mem::take(&mut self.st.meter);
+        let k = m.count.max(1) as f64;
+        let (s1, s3, ea) = (m.s1 / k, m.s3 / k, m.ea / k);
+        let wdt = m.width / k;
+        let (width, w0) = (self.width, self.st.w0);
+        // Confined, the side walls are the specimen's sides; unconfined, a gauge over the
+        // middle half of the specimen reads the lateral strain from the disks themselves.
+        let el = match (&self.st.gauge, self.unconfined) {
+            (Some(g), true) => g.strain(&self.w),
+            _ => (w0 - wdt) / w0,
+        };
+        let s3 = if self.unconfined { 0.0 } else { s3 };
+        let s1 = if self.unconfined {
+            s1 * wdt / width
+        } else {
+            s1
+        };
+        let ev = 1.0 - (1.0 - ea) * (1.0 - el);
+        if !(s1.is_finite() && s3.is_finite() && ea.is_finite() && el.is_finite()) {
+            return Err(self.unstable("a non-finite stress or strain".into()));
+        }
+        // No point enters the curve unless the state it comes from passes the check.
+        self.check()?;
+        let t = measure::bonds(&self.w);
+        let p = CurvePoint {
+            axial_strain: ea,
+            lateral_strain: el,
+            volumetric_strain: ev,
+            sigma1: s1,
+            sigma3: s3,
+            broken_tension: t.tension,
+            broken_shear: t.shear,
+        };
+        self.st.curve.push(p);
+        events(Event::Point(ea, self.cfg.max_strain, p.q()));
+        if p.q() > self.st.peak_q {
+            self.st.peak_q = p.q();
+            self.st.peak_strain = ea;
+        }
+        // Without --snapshots none is taken (the first point would otherwise match 0).
+        if self.cfg.snapshots > 0 && ea >= self.st.next_snap {
+            self.take_snapshot(ea, events);
+            self.st.next_snap += self.snap_every;
+        }
+        if ea >= self.cfg.max_strain {
+            return Ok(Some(Stop::MaxStrain));
+        }
+        // A peak counts once the curve has stayed below it for POST_PEAK_STRAIN of axial
+        // strain: at the start of loading q is noise around 0 and must not look like a fall.
+        let (peak_q, peak_strain) = (self.st.peak_q, self.st.peak_strain);
+        let past_peak = ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
+        if past_peak && p.q() < 0.3 * peak_q {
+            return Ok(Some(Stop::Fell));
+        }
+        if past_peak && ea >= 2.0 * peak_strain + 0.005 {
+            return Ok(Some(Stop::Far));
+        }
+        Ok(None)
+    }
+
+    /// The stability check: finite state, every disk in front of every wall (a disk behind one
+    /// has passed through it), and no more energy held than was put in.
+    fn check(&mut self) -> Result<()> {
+        match self.instability() {
+            Some(what) => Err(self.unstable(what)),
+            None => {
+                self.st.checked_step = self.w.steps();
+                Ok(())
+            }
+        }
+    }
+
+    /// What is wrong with the state now, if anything (see [`Test::check`]).
+    fn instability(&self) -> Option<String> {
+        let w = &self.w;
+        for (i, d) in w.disks().iter().enumerate() {
+            let (x, y) = d.position_f64();
+            let v = (d.vel.x().f64(), d.vel.y().f64());
+            if !(x.is_finite() && y.is_finite() && v.0.is_finite() && v.1.is_finite()) {
+                return Some(format!("disk {i} has a non-finite position or velocity"));
+            }
+            for (k, wall) in w.walls().iter().enumerate() {
+                let (_, side) = wall.offset(d.pos, d.pos_lo);
+                if side.f64() < -d.radius.f64() {
+                    let name = ["bottom platen", "right wall", "top platen", "left wall"][k];
+                    return Some(format!(
+                        "disk {i} escaped the specimen: it passed through the {name}"
+                    ));
+                }
+            }
+        }
+        let e = measure::energy(w);
+        let budget = self.st.energy0 + self.st.work.max(0.0);
+        if !e.total().is_finite() || e.total() > ENERGY_BLOWUP * budget + 1e-9 {
+            return Some(format!(
+                "energy blow-up: the assembly holds {:.3e} J ({:.3e} J kinetic) but only {budget:.3e} J was put in",
+                e.total(),
+                e.kinetic
+            ));
+        }
+        None
+    }
+
+    /// Marks the run unstable and builds the error: the step, what was seen, the likely cause
+    /// and the fix, and where the valid outputs end.
+    fn unstable(&mut self, what: String) -> CliError {
+        let step = self.w.steps();
+        let phase = match self.st.phase {
+            Phase::Consolidating { .. } => "consolidation",
+            _ => "loading",
+        };
+        let s = self.controls.dt_safety;
+        let (cause, fix) = if s > 1.0 {
+            (
+                format!(
+                    "the time step ({:.3e} s) is {s} x the critical one (--dt-safety {s} > 1), where explicit integration diverges",
+                    self.dt
+                ),
+                format!(
+                    "run with --dt-safety {} (the default) or lower",
+                    dem_core::integrate::DEFAULT_SAFETY
+                ),
+            )
+        } else {
+            (
+                format!(
+                    "a time step ({:.3e} s) too large for the stiffness, e.g. stiffness or density settings far from the calibrated ones, or a loading rate far too high",
+                    self.dt
+                ),
+                format!(
+                    "lower --dt-safety (now {s}; try {}), lower --strain-rate, or check the --set/--model values",
+                    s / 2.0
+                ),
+            )
+        };
+        let ends = match self.st.curve.last() {
+            Some(p) => format!(
+                "the outputs keep the {} curve points up to axial strain {:.5}, the last passed check was at step {}",
+                self.st.curve.len(),
+                p.axial_strain,
+                self.st.checked_step
+            ),
+            None => format!(
+                "no curve point was recorded (the last passed check was at step {})",
+                self.st.checked_step
+            ),
+        };
+        let msg = format!(
+            "the run became unstable at step {step} ({phase}): {what}. Likely cause: {cause}. Fix: {fix}. {ends}"
+        );
+        self.st.phase = Phase::Unstable(msg.clone());
+        CliError::Unstable(msg)
+    }
+
+    /// What the test has produced so far (all of it once [`Test::done`]). Snapshots are
+    /// delivered by [`Event::Snapshot`] and are not repeated here.
+    pub fn result(&self) -> TriaxialResult {
+        TriaxialResult {
+            curve: self.st.curve.clone(),
+            particles: self.particles,
+            bonds: self.st.bonds,
+            steps: self.w.steps(),
+            dt: self.dt,
+            consolidation_steps: self.st.consolidation_steps,
+            snapshots: Vec::new(),
+            stop_reason: match &self.st.phase {
+                Phase::Done(s) => s.text(),
+                Phase::Unstable(_) => "unstable",
+                _ => "interrupted",
+            },
+        }
+    }
+
+    /// Simulated times of the snapshots taken so far (for the `.pvd` series).
+    pub fn snapshot_times(&self) -> &[f64] {
+        &self.st.snapshot_times
+    }
+}
+
 /// Runs the test; `progress(strain, max_strain, q)` is called at every curve point.
 pub fn run<R: Real>(
     spec: &Specimen,
@@ -360,170 +936,16 @@ pub fn run<R: Real>(
     cfg: &TriaxialConfig,
     mut progress: impl FnMut(f64, f64, f64),
 ) -> Result<TriaxialResult> {
-    let Shape::Rectangle { width, height } = spec.shape else {
-        return Err(CliError::Input(
-            "a compression test needs a rectangular specimen (this one is an annulus)".into(),
-        ));
-    };
-    let (width, height) = (width * 1e-3, height * 1e-3);
-    let mut w = build_world::<R>(spec, model, cfg.threads, cfg.seed)?;
-    let bonds = measure::bonds(&w).intact;
-    let params = model.wall_params::<R>(0.0);
-    add_box_walls(&mut w, width, height, params)?;
-    set_time_step(&mut w, model)?;
-    let dt = w.config.dt.f64();
-    let platen_v = cfg.strain_rate * height / 2.0;
-    let mut frame = Frame {
-        kn: params.kn.f64(),
-        vmax: (10.0 * platen_v).max(0.05),
-        integral: [0.0; 4],
-    };
-    let unstable = |w: &LabWorld<R>, what: &str| {
-        CliError::Unstable(format!(
-            "the run became unstable at step {}: {what}. Likely cause: a time step too large for the stiffness \
-             (dt = {dt:.3e} s) or a loading rate far too high; lower --strain-rate or raise density",
-            w.steps()
-        ))
-    };
-
-    // Consolidation: all four walls to the isotropic stress.
-    let iso = cfg.confining.max(SEATING_STRESS);
-    let mut settled = 0;
-    for _ in 0..200_000 {
-        let n = wall_contact_counts(&w);
-        for (k, &contacts) in n.iter().enumerate() {
-            let v = frame.servo(&w, k, iso, contacts, dt);
-            w.walls_mut()[k].vel = inward::<R>(k, v);
-        }
-        w.step()?;
-        let (s1, s3, _, _) = stresses(&w);
-        if !(s1.is_finite() && s3.is_finite()) {
-            return Err(unstable(&w, "non-finite wall stress during consolidation"));
-        }
-        let ok = (s1 - iso).abs() <= 0.01 * iso && (s3 - iso).abs() <= 0.01 * iso;
-        settled = if ok { settled + 1 } else { 0 };
-        if settled >= 200 {
-            break;
-        }
-    }
-    let consolidation_steps = w.steps();
-    let unconfined = cfg.confining == 0.0;
-    if unconfined {
-        // A UCS specimen stands free: the side walls step far away and are not servoed again.
-        let far = 10.0 * width;
-        w.walls_mut()[LEFT].translate(point::<R>(-far, 0.0));
-        w.walls_mut()[RIGHT].translate(point::<R>(far, 0.0));
-        for k in [LEFT, RIGHT] {
-            w.walls_mut()[k].vel = point::<R>(0.0, 0.0);
-        }
-    }
-    let gauge = LateralGauge::new(&w, height);
-
-    // Loading.
-    let (_, _, w0, h0) = stresses(&w);
-    let ramp_steps = (2.0 * RAMP_STRAIN / (cfg.strain_rate * dt)).max(1.0);
-    let steps_per_point = ((cfg.output_every / (cfg.strain_rate * dt)).ceil() as u64).max(1);
-    let mut curve: Vec<CurvePoint> = Vec::new();
+    let mut t = Test::<R>::new(spec, model, cfg, Controls::default())?;
     let mut snapshots = Vec::new();
-    let snap_every = if cfg.snapshots > 0 {
-        cfg.max_strain / cfg.snapshots as f64
-    } else {
-        f64::INFINITY
+    let mut events = |e: Event| match e {
+        Event::Point(e, max, q) => progress(e, max, q),
+        Event::Snapshot(_, s) => snapshots.push(s),
     };
-    let mut next_snap = 0.0;
-    let (mut peak_q, mut peak_strain) = (f64::MIN, 0.0);
-    let stop_reason;
-    let mut since = 0u64;
-    let mut meter = Meter::default();
-    {
-        let (s1, s3, wdt, hgt) = stresses(&w);
-        meter.add(s1, s3, (h0 - hgt) / h0, wdt);
+    while !t.done() {
+        t.tick(&mut events)?;
     }
-    loop {
-        if since == 0 {
-            // Each point is the mean over the steps since the last one (a gauge's averaging
-            // window), so that one step's rattle at a failure event does not stand for the curve.
-            let k = meter.count.max(1) as f64;
-            let (s1, s3, ea) = (meter.s1 / k, meter.s3 / k, meter.ea / k);
-            let wdt = meter.width / k;
-            meter = Meter::default();
-            // Confined, the side walls are the specimen's sides; unconfined, a gauge over the
-            // middle half of the specimen reads the lateral strain from the disks themselves.
-            let el = if unconfined {
-                gauge.strain(&w)
-            } else {
-                (w0 - wdt) / w0
-            };
-            let s3 = if unconfined { 0.0 } else { s3 };
-            let s1 = if unconfined { s1 * wdt / width } else { s1 };
-            let ev = 1.0 - (1.0 - ea) * (1.0 - el);
-            if !(s1.is_finite() && s3.is_finite() && ea.is_finite() && el.is_finite()) {
-                return Err(unstable(&w, "non-finite stress or strain"));
-            }
-            let t = measure::bonds(&w);
-            let p = CurvePoint {
-                axial_strain: ea,
-                lateral_strain: el,
-                volumetric_strain: ev,
-                sigma1: s1,
-                sigma3: s3,
-                broken_tension: t.tension,
-                broken_shear: t.shear,
-            };
-            curve.push(p);
-            progress(ea, cfg.max_strain, p.q());
-            if p.q() > peak_q {
-                peak_q = p.q();
-                peak_strain = ea;
-            }
-            if ea >= next_snap {
-                snapshots.push(snapshot(&w, ea));
-                next_snap += snap_every;
-            }
-            if ea >= cfg.max_strain {
-                stop_reason = "reached --max-strain";
-                break;
-            }
-            // A peak counts once the curve has stayed below it for POST_PEAK_STRAIN of axial
-            // strain: at the start of loading q is noise around 0 and must not look like a fall.
-            let past_peak = ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
-            if past_peak && p.q() < 0.3 * peak_q {
-                stop_reason = "post-peak: q fell below 30 % of the peak";
-                break;
-            }
-            if past_peak && ea >= 2.0 * peak_strain + 0.005 {
-                stop_reason = "post-peak: strain reached twice the strain at peak plus 0.5 %";
-                break;
-            }
-        }
-        let n = wall_contact_counts(&w);
-        // The platens accelerate smoothly: a sudden start sends a stress wave of rho c v
-        // through the specimen that a quasi-static test must not see.
-        let ramp = ((w.steps() - consolidation_steps) as f64 / ramp_steps).min(1.0);
-        w.walls_mut()[BOTTOM].vel = inward::<R>(BOTTOM, platen_v * ramp);
-        w.walls_mut()[TOP].vel = inward::<R>(TOP, platen_v * ramp);
-        if !unconfined {
-            for k in [LEFT, RIGHT] {
-                let v = frame.servo(&w, k, cfg.confining, n[k], dt);
-                w.walls_mut()[k].vel = inward::<R>(k, v);
-            }
-        }
-        w.step()?;
-        let (s1, s3, wdt, hgt) = stresses(&w);
-        meter.add(s1, s3, (h0 - hgt) / h0, wdt);
-        since = (since + 1) % steps_per_point;
-    }
-    if cfg.snapshots > 0 {
-        snapshots.push(snapshot(&w, curve.last().map_or(0.0, |p| p.axial_strain)));
-    }
-    Ok(TriaxialResult {
-        curve,
-        particles: spec.disks.len(),
-        bonds,
-        steps: w.steps(),
-        dt,
-        consolidation_steps,
-        snapshots,
-        stop_reason,
-    })
+    let mut r = t.result();
+    r.snapshots = snapshots;
+    Ok(r)
 }
