@@ -811,7 +811,8 @@ impl<R: Real> Test<R> {
     }
 
     /// The stability check: finite state, every disk in front of every wall (a disk behind one
-    /// has passed through it), and no more energy held than was put in.
+    /// has passed through it), no more energy held than was put in, and a time step within the
+    /// stability limit of the current contacts.
     fn check(&mut self) -> Result<()> {
         match self.instability() {
             Some(what) => Err(self.unstable(what)),
@@ -823,7 +824,26 @@ impl<R: Real> Test<R> {
     }
 
     /// What is wrong with the state now, if anything (see [`Test::check`]).
-    fn instability(&self) -> Option<String> {
+    fn instability(&mut self) -> Option<String> {
+        if let Some(m) = self.bad_state() {
+            return Some(m);
+        }
+        // Central differences are stable for dt < 2 sqrt(m/k) on the stiffest disk: beyond it
+        // a run can also vibrate without overflowing, breaking bonds that a quasi-static test
+        // would keep, so the limit is checked, on the contacts as they are now.
+        if let Ok(Some(crit)) = self.w.critical_dt() {
+            let limit = 2.0 * crit.f64();
+            if self.dt > limit {
+                return Some(format!(
+                    "the time step exceeds the stability limit 2 sqrt(m/k) = {limit:.3e} s of the stiffest disk's current contacts"
+                ));
+            }
+        }
+        None
+    }
+
+    /// Non-finite values, escaped disks, energy from nothing.
+    fn bad_state(&self) -> Option<String> {
         let w = &self.w;
         for (i, d) in w.disks().iter().enumerate() {
             let (x, y) = d.position_f64();
@@ -887,13 +907,13 @@ impl<R: Real> Test<R> {
         };
         let ends = match self.st.curve.last() {
             Some(p) => format!(
-                "the outputs keep the {} curve points up to axial strain {:.5}, the last passed check was at step {}",
+                "The outputs keep the {} curve points up to axial strain {:.5}; the last passed check was at step {}",
                 self.st.curve.len(),
                 p.axial_strain,
                 self.st.checked_step
             ),
             None => format!(
-                "no curve point was recorded (the last passed check was at step {})",
+                "No curve point was recorded (the last passed check was at step {})",
                 self.st.checked_step
             ),
         };
