@@ -7,6 +7,11 @@ use crate::error::{CliError, Result};
 use std::io::Write;
 use std::path::Path;
 
+/// Name prefix of the temporary files (so a resumed run can sweep up those a kill left).
+pub const TEMP_PREFIX: &str = ".dem-";
+/// Name suffix of the temporary files.
+pub const TEMP_SUFFIX: &str = ".tmp";
+
 /// Writes `bytes` to `path` atomically.
 pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = path
@@ -14,7 +19,7 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     let mut builder = tempfile::Builder::new();
-    builder.prefix(".dem-").suffix(".tmp");
+    builder.prefix(TEMP_PREFIX).suffix(TEMP_SUFFIX);
     // A temporary file is private (0600); a result is the user's ordinary file, so it gets the
     // mode a plain `create` would give it (0666 less the umask).
     #[cfg(unix)]
