@@ -4,6 +4,7 @@
 pub mod args;
 pub mod bench;
 pub mod cmd;
+pub mod compare;
 pub mod error;
 pub mod genesis;
 pub mod lab;

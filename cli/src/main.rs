@@ -24,6 +24,10 @@ enum Command {
     Triaxial(dem_cli::cmd::triaxial::TriaxialArgs),
     /// Unconfined compression (UCS): the triaxial test at 0 MPa.
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
+    /// Compare the model with measured curves or lab properties, per test and stage.
+    Compare(dem_cli::cmd::compare::CompareArgs),
+    /// Run one test for several values of a micro-parameter and tabulate the response.
+    Sweep(dem_cli::cmd::sweep::SweepArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
     Bench(dem_cli::bench::BenchArgs),
 }
@@ -42,6 +46,8 @@ fn main() -> ExitCode {
         Command::Pack(a) => dem_cli::cmd::pack::run(&a),
         Command::Triaxial(a) => dem_cli::cmd::triaxial::run("triaxial", a.confining, &a.test),
         Command::Uniaxial(a) => dem_cli::cmd::triaxial::run("uniaxial", 0.0, &a),
+        Command::Compare(a) => dem_cli::cmd::compare::run(&a),
+        Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

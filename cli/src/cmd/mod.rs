@@ -1,5 +1,7 @@
 //! One module per subcommand: flags in, validated configuration, run, outputs.
 
+pub mod compare;
 pub mod figures;
 pub mod pack;
+pub mod sweep;
 pub mod triaxial;

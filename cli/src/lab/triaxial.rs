@@ -358,6 +358,19 @@ pub fn run<R: Real>(
     spec: &Specimen,
     model: &Model,
     cfg: &TriaxialConfig,
+    progress: impl FnMut(f64, f64, f64),
+) -> Result<TriaxialResult> {
+    run_with::<R>(spec, model, cfg, true, progress)
+}
+
+/// [`run`], with the post-peak stop rules optional: `dem-cli compare` runs the model over the
+/// measured strain range whatever its own curve does. Up to where it stops, the curve is the
+/// same point for point as [`run`]'s.
+pub fn run_with<R: Real>(
+    spec: &Specimen,
+    model: &Model,
+    cfg: &TriaxialConfig,
+    post_peak_stop: bool,
     mut progress: impl FnMut(f64, f64, f64),
 ) -> Result<TriaxialResult> {
     let Shape::Rectangle { width, height } = spec.shape else {
@@ -486,7 +499,7 @@ pub fn run<R: Real>(
             }
             // A peak counts once the curve has stayed below it for POST_PEAK_STRAIN of axial
             // strain: at the start of loading q is noise around 0 and must not look like a fall.
-            let past_peak = ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
+            let past_peak = post_peak_stop && ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
             if past_peak && p.q() < 0.3 * peak_q {
                 stop_reason = "post-peak: q fell below 30 % of the peak";
                 break;

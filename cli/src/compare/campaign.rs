@@ -1,0 +1,652 @@
+//! Measurement files for `dem-cli compare`: campaigns of curves and tables of scalar lab
+//! properties, read in one streaming pass (docs/compare.md).
+//!
+//! A campaign is a CSV file whose rows are curve points, grouped by the `test` column:
+//! required `test,kind,confining_mpa,axial_strain,deviatoric_mpa`, optional
+//! `volumetric_strain`, `lateral_strain`; rows of `kind=twhc` carry `pressure_mpa,
+//! convergence_mm` instead. Other columns are ignored, so every `curve.csv` is a campaign. A
+//! scalar table has `test,kind,confining_mpa,property,value` instead (Table 1 of the paper is
+//! one). Lines starting with `#` are comments. Values are SI once read.
+//!
+//! Unload-reload loops are handled by keeping the loading envelope: a point counts only when
+//! its axial strain exceeds that of every point kept before it in the same test.
+
+use crate::error::{CliError, Result};
+use std::collections::HashMap;
+use std::io::Read;
+use std::path::Path;
+
+/// Fewest points (on the loading envelope) a measured curve must have to be compared.
+pub const MIN_POINTS: usize = 5;
+
+/// The kind of lab test a row belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Compression under a confining stress (biaxial in 2D).
+    Triaxial,
+    /// Unconfined compression.
+    Uniaxial,
+    /// Thick-walled hollow cylinder test (borehole convergence).
+    Twhc,
+}
+
+impl Kind {
+    /// Name in files and outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Triaxial => "triaxial",
+            Kind::Uniaxial => "uniaxial",
+            Kind::Twhc => "twhc",
+        }
+    }
+
+    fn parse(s: &str) -> Option<Kind> {
+        match s {
+            "triaxial" => Some(Kind::Triaxial),
+            "uniaxial" => Some(Kind::Uniaxial),
+            "twhc" => Some(Kind::Twhc),
+            _ => None,
+        }
+    }
+}
+
+/// Where a test came from, for error messages and the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Origin {
+    /// The file, as given.
+    pub file: String,
+    /// Line of the test's first row (1-based, comments counted).
+    pub line: u64,
+}
+
+/// A measured compression curve (triaxial or uniaxial), on its loading envelope.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CurveTest {
+    /// Test name.
+    pub name: String,
+    /// Triaxial or uniaxial.
+    pub kind: Kind,
+    /// Confining stress, Pa.
+    pub confining: f64,
+    /// Axial strain (compression positive), strictly increasing.
+    pub strain: Vec<f64>,
+    /// Deviatoric stress, Pa.
+    pub q: Vec<f64>,
+    /// Lateral strain (contraction positive), when every point has one (given, or derived
+    /// from the volumetric strain).
+    pub lateral: Option<Vec<f64>>,
+    /// Rows left out because they were not on the loading envelope (unload-reload loops).
+    pub off_envelope: usize,
+    /// Where it came from.
+    pub origin: Origin,
+}
+
+/// A measured TWHC curve: borehole convergence against the external pressure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwhcTest {
+    /// Test name.
+    pub name: String,
+    /// Confining stress, Pa.
+    pub confining: f64,
+    /// External pressure, Pa.
+    pub pressure: Vec<f64>,
+    /// Borehole convergence, m.
+    pub convergence: Vec<f64>,
+    /// Where it came from.
+    pub origin: Origin,
+}
+
+/// A scalar lab property of a test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Property {
+    /// Peak deviatoric stress (the UCS of a uniaxial test).
+    PeakDeviatoric,
+    /// Axial strain at the peak.
+    StrainAtPeak,
+    /// Secant Young's modulus at 50 % of the peak.
+    YoungsModulus,
+    /// Poisson's ratio at the same point.
+    PoissonRatio,
+    /// Residual deviatoric stress.
+    ResidualDeviatoric,
+    /// Bulk density of the specimen.
+    BulkDensity,
+}
+
+/// Property names accepted in a scalar table, the property, and the factor to SI.
+const PROPERTIES: &[(&str, Property, f64)] = &[
+    ("ucs_mpa", Property::PeakDeviatoric, 1e6),
+    ("peak_deviatoric_mpa", Property::PeakDeviatoric, 1e6),
+    ("axial_strain_at_peak", Property::StrainAtPeak, 1.0),
+    ("youngs_modulus_mpa", Property::YoungsModulus, 1e6),
+    ("poisson_ratio", Property::PoissonRatio, 1.0),
+    ("residual_deviatoric_mpa", Property::ResidualDeviatoric, 1e6),
+    ("bulk_density_kg_m3", Property::BulkDensity, 1.0),
+];
+
+impl Property {
+    /// Name in outputs (the `summary.json` key).
+    pub fn name(self) -> &'static str {
+        match self {
+            Property::PeakDeviatoric => "peak_deviatoric_mpa",
+            Property::StrainAtPeak => "axial_strain_at_peak",
+            Property::YoungsModulus => "youngs_modulus_mpa",
+            Property::PoissonRatio => "poisson_ratio",
+            Property::ResidualDeviatoric => "residual_deviatoric_mpa",
+            Property::BulkDensity => "bulk_density_kg_m3",
+        }
+    }
+
+    /// Factor from SI to the interface unit of [`Property::name`].
+    pub fn to_interface(self) -> f64 {
+        match self {
+            Property::PeakDeviatoric | Property::YoungsModulus | Property::ResidualDeviatoric => {
+                1e-6
+            }
+            _ => 1.0,
+        }
+    }
+}
+
+/// Scalar lab properties of one test (a row group of a scalar table).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScalarTest {
+    /// Test name.
+    pub name: String,
+    /// Triaxial or uniaxial.
+    pub kind: Kind,
+    /// Confining stress, Pa.
+    pub confining: f64,
+    /// `(property, value in SI)` in file order.
+    pub properties: Vec<(Property, f64)>,
+    /// Where it came from.
+    pub origin: Origin,
+}
+
+/// One measured test.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Measured {
+    /// A compression curve.
+    Curve(CurveTest),
+    /// A TWHC curve.
+    Twhc(TwhcTest),
+    /// Scalar properties.
+    Scalar(ScalarTest),
+}
+
+impl Measured {
+    /// Test name.
+    pub fn name(&self) -> &str {
+        match self {
+            Measured::Curve(t) => &t.name,
+            Measured::Twhc(t) => &t.name,
+            Measured::Scalar(t) => &t.name,
+        }
+    }
+
+    /// Where it came from.
+    pub fn origin(&self) -> &Origin {
+        match self {
+            Measured::Curve(t) => &t.origin,
+            Measured::Twhc(t) => &t.origin,
+            Measured::Scalar(t) => &t.origin,
+        }
+    }
+}
+
+/// Reads a campaign or a scalar table from a file.
+pub fn read(path: &Path) -> Result<Vec<Measured>> {
+    let file = std::fs::File::open(path).map_err(|e| {
+        CliError::Input(format!(
+            "cannot read the measurement file {}: {e}",
+            path.display()
+        ))
+    })?;
+    read_from(
+        std::io::BufReader::with_capacity(1 << 16, file),
+        &path.display().to_string(),
+    )
+}
+
+/// The header's column positions.
+struct Columns {
+    names: Vec<String>,
+    index: HashMap<String, usize>,
+}
+
+impl Columns {
+    fn get(&self, name: &str) -> Option<usize> {
+        self.index.get(name).copied()
+    }
+}
+
+/// A cell reader that names the file, line and column of anything wrong.
+struct Cells<'a> {
+    file: &'a str,
+    cols: &'a Columns,
+    line: u64,
+    record: &'a csv::StringRecord,
+}
+
+impl Cells<'_> {
+    fn err(&self, col: usize, what: String) -> CliError {
+        CliError::Input(format!(
+            "{}:{}: column {} ({}): {what}",
+            self.file,
+            self.line,
+            col + 1,
+            self.cols.names[col]
+        ))
+    }
+
+    fn text(&self, col: usize) -> &str {
+        self.record.get(col).unwrap_or("").trim()
+    }
+
+    /// A required cell, as a finite number within `range`.
+    fn number(&self, col: usize, range: (f64, f64), accepted: &str) -> Result<f64> {
+        let t = self.text(col);
+        if t.is_empty() {
+            return Err(self.err(col, "empty cell: a number is required".into()));
+        }
+        let x: f64 = t
+            .parse()
+            .map_err(|_| self.err(col, format!("{t:?} is not a number")))?;
+        if !(x.is_finite() && x >= range.0 && x <= range.1) {
+            return Err(self.err(col, format!("{t} is out of range: accepted {accepted}")));
+        }
+        Ok(x)
+    }
+
+    /// An optional cell: empty is `None`.
+    fn optional(
+        &self,
+        col: Option<usize>,
+        range: (f64, f64),
+        accepted: &str,
+    ) -> Result<Option<f64>> {
+        match col {
+            Some(c) if !self.text(c).is_empty() => self.number(c, range, accepted).map(Some),
+            _ => Ok(None),
+        }
+    }
+
+    /// A column that rows of this kind need but the header lacks.
+    fn missing(&self, name: &str, why: &str) -> CliError {
+        CliError::Input(format!(
+            "{}:{}: missing column {name} ({why}); the header has: {}",
+            self.file,
+            self.line,
+            self.cols.names.join(",")
+        ))
+    }
+}
+
+/// Strain cells: fractions, with room for a small negative start (seating, noise).
+const STRAIN_RANGE: (f64, f64) = (-0.05, 0.5);
+const STRAIN_ACCEPTED: &str = "a fraction in [-0.05, 0.5] (not per cent)";
+/// Stress cells, MPa.
+const STRESS_RANGE: (f64, f64) = (-1e4, 1e4);
+const STRESS_ACCEPTED: &str = "MPa in [-10000, 10000]";
+
+/// A test being gathered from its rows.
+struct Building {
+    measured: Measured,
+    /// Largest axial strain kept so far (the loading envelope).
+    envelope: f64,
+    /// Each kept point's lateral strain, while every point has one.
+    lateral_ok: bool,
+}
+
+/// Reads a campaign or a scalar table from any reader; `file` names it in errors.
+pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(input);
+    let csv_err = |e: csv::Error| {
+        let at = e
+            .position()
+            .map_or(String::new(), |p| format!(":{}", p.line()));
+        CliError::Input(format!("{file}{at}: not a valid CSV file: {e}"))
+    };
+    let header = rdr.headers().map_err(csv_err)?.clone();
+    let names: Vec<String> = header.iter().map(|h| h.trim().to_string()).collect();
+    let index = names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.clone(), i))
+        .collect();
+    let cols = Columns { names, index };
+    let header_line = rdr.position().line().max(1);
+    let header_missing = |name: &str, what: &str| {
+        CliError::Input(format!(
+            "{file}:{header_line}: missing column {name} ({what}); the header has: {}",
+            cols.names.join(",")
+        ))
+    };
+    let base_what = "a measurement file needs test,kind,confining_mpa";
+    let c_test = cols
+        .get("test")
+        .ok_or_else(|| header_missing("test", base_what))?;
+    let c_kind = cols
+        .get("kind")
+        .ok_or_else(|| header_missing("kind", base_what))?;
+    let c_conf = cols
+        .get("confining_mpa")
+        .ok_or_else(|| header_missing("confining_mpa", base_what))?;
+    let scalar = cols.get("property").is_some() || cols.get("value").is_some();
+    let (c_prop, c_value) = if scalar {
+        let w = "a scalar table needs test,kind,confining_mpa,property,value";
+        (
+            cols.get("property")
+                .ok_or_else(|| header_missing("property", w))?,
+            cols.get("value")
+                .ok_or_else(|| header_missing("value", w))?,
+        )
+    } else {
+        (0, 0)
+    };
+    let (c_ea, c_q) = (cols.get("axial_strain"), cols.get("deviatoric_mpa"));
+    let (c_el, c_ev) = (cols.get("lateral_strain"), cols.get("volumetric_strain"));
+    let (c_p, c_conv) = (cols.get("pressure_mpa"), cols.get("convergence_mm"));
+
+    let mut tests: Vec<Building> = Vec::new();
+    let mut by_name: HashMap<String, usize> = HashMap::new();
+    let mut record = csv::StringRecord::new();
+    loop {
+        // Streaming: one record at a time into the same buffer; only the numbers are kept.
+        let line = rdr.position().line();
+        if !rdr.read_record(&mut record).map_err(csv_err)? {
+            break;
+        }
+        let line = record.position().map_or(line, |p| p.line());
+        let cells = Cells {
+            file,
+            cols: &cols,
+            line,
+            record: &record,
+        };
+        let name = cells.text(c_test);
+        if name.is_empty() {
+            return Err(cells.err(c_test, "empty test name".into()));
+        }
+        let kind_text = cells.text(c_kind);
+        let kind = Kind::parse(kind_text).ok_or_else(|| {
+            cells.err(
+                c_kind,
+                format!("unknown kind {kind_text:?}: accepted triaxial, uniaxial, twhc"),
+            )
+        })?;
+        let confining = cells.number(c_conf, (0.0, 1000.0), "MPa in [0, 1000]")? * 1e6;
+        if kind == Kind::Uniaxial && confining != 0.0 {
+            return Err(cells.err(
+                c_conf,
+                "a uniaxial test has 0 MPa confining (use kind triaxial)".into(),
+            ));
+        }
+        let k = match by_name.get(name) {
+            Some(&k) => k,
+            None => {
+                let origin = Origin {
+                    file: file.to_string(),
+                    line,
+                };
+                let measured = if scalar {
+                    if kind == Kind::Twhc {
+                        return Err(cells.err(
+                            c_kind,
+                            "scalar properties of a twhc test are not supported: accepted triaxial, uniaxial".into(),
+                        ));
+                    }
+                    Measured::Scalar(ScalarTest {
+                        name: name.to_string(),
+                        kind,
+                        confining,
+                        properties: Vec::new(),
+                        origin,
+                    })
+                } else if kind == Kind::Twhc {
+                    Measured::Twhc(TwhcTest {
+                        name: name.to_string(),
+                        confining,
+                        pressure: Vec::new(),
+                        convergence: Vec::new(),
+                        origin,
+                    })
+                } else {
+                    Measured::Curve(CurveTest {
+                        name: name.to_string(),
+                        kind,
+                        confining,
+                        strain: Vec::new(),
+                        q: Vec::new(),
+                        lateral: Some(Vec::new()),
+                        off_envelope: 0,
+                        origin,
+                    })
+                };
+                tests.push(Building {
+                    measured,
+                    envelope: f64::NEG_INFINITY,
+                    lateral_ok: true,
+                });
+                by_name.insert(name.to_string(), tests.len() - 1);
+                tests.len() - 1
+            }
+        };
+        let b = &mut tests[k];
+        let (first_kind, first_conf) = match &b.measured {
+            Measured::Curve(t) => (t.kind, t.confining),
+            Measured::Twhc(t) => (Kind::Twhc, t.confining),
+            Measured::Scalar(t) => (t.kind, t.confining),
+        };
+        if kind != first_kind {
+            return Err(cells.err(
+                c_kind,
+                format!(
+                    "test {name:?} changes kind from {} (line {}) to {}",
+                    first_kind.name(),
+                    b.measured.origin().line,
+                    kind.name()
+                ),
+            ));
+        }
+        if confining != first_conf {
+            return Err(cells.err(
+                c_conf,
+                format!(
+                    "test {name:?} changes confining stress from {} MPa (line {})",
+                    first_conf / 1e6,
+                    b.measured.origin().line
+                ),
+            ));
+        }
+        match &mut b.measured {
+            Measured::Scalar(t) => {
+                let p = cells.text(c_prop);
+                let Some(&(_, prop, factor)) = PROPERTIES.iter().find(|e| e.0 == p) else {
+                    let names: Vec<&str> = PROPERTIES.iter().map(|e| e.0).collect();
+                    return Err(cells.err(
+                        c_prop,
+                        format!("unknown property {p:?}: accepted {}", names.join(", ")),
+                    ));
+                };
+                if p == "ucs_mpa" && kind != Kind::Uniaxial {
+                    return Err(cells.err(c_prop, "ucs_mpa belongs to a uniaxial test".into()));
+                }
+                let v = cells.number(c_value, (-1e6, 1e6), "a number in [-1e6, 1e6]")?;
+                if t.properties.iter().any(|&(q, _)| q == prop) {
+                    return Err(
+                        cells.err(c_prop, format!("test {name:?} gives {} twice", prop.name()))
+                    );
+                }
+                t.properties.push((prop, v * factor));
+            }
+            Measured::Twhc(t) => {
+                let cp = c_p.ok_or_else(|| cells.missing("pressure_mpa", "needed by twhc rows"))?;
+                let cc =
+                    c_conv.ok_or_else(|| cells.missing("convergence_mm", "needed by twhc rows"))?;
+                t.pressure
+                    .push(cells.number(cp, STRESS_RANGE, STRESS_ACCEPTED)? * 1e6);
+                t.convergence
+                    .push(cells.number(cc, (-1e3, 1e3), "mm in [-1000, 1000]")? * 1e-3);
+            }
+            Measured::Curve(t) => {
+                let why = "needed by triaxial and uniaxial rows";
+                let ce = c_ea.ok_or_else(|| cells.missing("axial_strain", why))?;
+                let cq = c_q.ok_or_else(|| cells.missing("deviatoric_mpa", why))?;
+                let ea = cells.number(ce, STRAIN_RANGE, STRAIN_ACCEPTED)?;
+                let q = cells.number(cq, STRESS_RANGE, STRESS_ACCEPTED)? * 1e6;
+                let el = cells.optional(c_el, STRAIN_RANGE, STRAIN_ACCEPTED)?;
+                let ev = cells.optional(c_ev, STRAIN_RANGE, STRAIN_ACCEPTED)?;
+                // The loading envelope: unloading and reloading up to the previous largest
+                // strain are left out; the curve goes on where reloading passes it.
+                if ea <= b.envelope {
+                    t.off_envelope += 1;
+                    continue;
+                }
+                b.envelope = ea;
+                t.strain.push(ea);
+                t.q.push(q);
+                // Area strain ev = 1 - (1 - ea)(1 - el) gives el when only ev is measured.
+                let el = el.or_else(|| ev.map(|ev| 1.0 - (1.0 - ev) / (1.0 - ea)));
+                match (el, t.lateral.as_mut()) {
+                    (Some(el), Some(v)) if b.lateral_ok => v.push(el),
+                    _ => b.lateral_ok = false,
+                }
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(tests.len());
+    for mut b in tests {
+        let origin = b.measured.origin().clone();
+        let at = |what: String| {
+            CliError::Input(format!(
+                "{}:{}: column {} (test): {what}",
+                origin.file,
+                origin.line,
+                c_test + 1
+            ))
+        };
+        match &mut b.measured {
+            Measured::Curve(t) => {
+                if !b.lateral_ok {
+                    t.lateral = None;
+                }
+                if t.strain.len() < MIN_POINTS {
+                    return Err(at(format!(
+                        "test {:?} has {} point(s) on its loading envelope; at least {MIN_POINTS} are needed",
+                        t.name,
+                        t.strain.len()
+                    )));
+                }
+            }
+            Measured::Twhc(t) => {
+                if t.pressure.len() < MIN_POINTS {
+                    return Err(at(format!(
+                        "test {:?} has {} point(s); at least {MIN_POINTS} are needed",
+                        t.name,
+                        t.pressure.len()
+                    )));
+                }
+            }
+            Measured::Scalar(_) => {}
+        }
+        out.push(b.measured);
+    }
+    if out.is_empty() {
+        return Err(CliError::Input(format!(
+            "{file}: no measurements in the file (only a header or comments)"
+        )));
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str) -> Result<Vec<Measured>> {
+        read_from(text.as_bytes(), "m.csv")
+    }
+
+    fn message(text: &str) -> String {
+        match read(text) {
+            Err(CliError::Input(m)) => m,
+            other => panic!("expected an input error, got {other:?}"),
+        }
+    }
+
+    const HEAD: &str = "test,kind,confining_mpa,axial_strain,deviatoric_mpa\n";
+
+    fn rows(name: &str, n: usize) -> String {
+        (0..n)
+            .map(|i| format!("{name},triaxial,2,{},{}\n", i as f64 * 1e-3, i as f64))
+            .collect()
+    }
+
+    #[test]
+    fn groups_rows_by_test_and_converts_to_si() {
+        let text = format!("{HEAD}{}{}", rows("a", 6), rows("b", 5));
+        let m = read(&text).unwrap();
+        assert_eq!(m.len(), 2);
+        let Measured::Curve(a) = &m[0] else { panic!() };
+        assert_eq!(a.strain.len(), 6);
+        assert_eq!(a.q[2], 2e6);
+        assert_eq!(a.confining, 2e6);
+        assert!(a.lateral.is_none());
+    }
+
+    #[test]
+    fn unload_reload_loops_are_left_out() {
+        let text = format!(
+            "{HEAD}t,uniaxial,0,0,0\nt,uniaxial,0,0.001,1\nt,uniaxial,0,0.002,2\n\
+             t,uniaxial,0,0.0015,1\nt,uniaxial,0,0.0012,0.5\nt,uniaxial,0,0.0018,1.8\n\
+             t,uniaxial,0,0.0025,2.4\nt,uniaxial,0,0.003,2.6\n"
+        );
+        let m = read(&text).unwrap();
+        let Measured::Curve(t) = &m[0] else { panic!() };
+        assert_eq!(t.off_envelope, 3);
+        assert!(t.strain.windows(2).all(|w| w[1] > w[0]));
+        assert_eq!(t.strain.len(), 5);
+    }
+
+    #[test]
+    fn lines_are_counted_with_comments() {
+        let text = format!("# source\n{HEAD}{}t,triaxial,2,0.01,x\n", rows("t", 5));
+        let m = message(&text);
+        assert!(m.starts_with("m.csv:8: column 5 (deviatoric_mpa)"), "{m}");
+    }
+
+    #[test]
+    fn bad_cells_name_line_and_column() {
+        let m = message(&format!("{HEAD}{}t,shear,2,0.01,1\n", rows("t", 5)));
+        assert!(m.contains("m.csv:7: column 2 (kind)"), "{m}");
+        let m = message("test,kind,confining_mpa,axial_strain\nt,triaxial,2,0\n");
+        assert!(m.contains("m.csv:2") && m.contains("deviatoric_mpa"), "{m}");
+        let m = message(&format!("{HEAD}{}", rows("t", 3)));
+        assert!(
+            m.contains("m.csv:2: column 1 (test)") && m.contains("3 point"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn scalar_tables_and_twhc_rows() {
+        let m = read(
+            "test,kind,confining_mpa,property,value\nc10,uniaxial,0,ucs_mpa,4.96\nc10,uniaxial,0,poisson_ratio,0.243\n",
+        )
+        .unwrap();
+        let Measured::Scalar(s) = &m[0] else { panic!() };
+        assert_eq!(s.properties[0], (Property::PeakDeviatoric, 4.96e6));
+        let text: String =
+            std::iter::once("test,kind,confining_mpa,pressure_mpa,convergence_mm\n".to_string())
+                .chain((0..5).map(|i| format!("h,twhc,5,{i},{}\n", i as f64 * 0.1)))
+                .collect();
+        let m = read(&text).unwrap();
+        let Measured::Twhc(t) = &m[0] else { panic!() };
+        assert_eq!(t.convergence.len(), 5);
+    }
+}
