@@ -5,6 +5,7 @@ pub mod args;
 pub mod bench;
 pub mod checkpoint;
 pub mod cmd;
+pub mod compare;
 pub mod error;
 pub mod genesis;
 pub mod interrupt;

@@ -26,6 +26,10 @@ enum Command {
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
     /// Continue a checkpointed run (triaxial, uniaxial) in its output folder.
     Resume(dem_cli::cmd::resume::ResumeArgs),
+    /// Compare the model with measured curves or lab properties, per test and stage.
+    Compare(dem_cli::cmd::compare::CompareArgs),
+    /// Run one test for several values of a micro-parameter and tabulate the response.
+    Sweep(dem_cli::cmd::sweep::SweepArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
     Bench(dem_cli::bench::BenchArgs),
 }
@@ -45,6 +49,8 @@ fn main() -> ExitCode {
         Command::Triaxial(a) => dem_cli::cmd::triaxial::run("triaxial", a.confining, &a.test),
         Command::Uniaxial(a) => dem_cli::cmd::triaxial::run("uniaxial", 0.0, &a),
         Command::Resume(a) => dem_cli::cmd::resume::run(&a),
+        Command::Compare(a) => dem_cli::cmd::compare::run(&a),
+        Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -209,6 +209,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         },
         controls: Controls {
             dt_safety: a.control.dt_safety,
+            ..Controls::default()
         },
         json: a.json,
         precision: a.run.precision.name().to_string(),

@@ -382,12 +382,22 @@ pub const ENERGY_BLOWUP: f64 = 2.0;
 pub struct Controls {
     /// Time step as a fraction of the critical one (PFC's 0.8; above 1 integration diverges).
     pub dt_safety: f64,
+    /// Whether the post-peak stop rules apply. `dem-cli compare` turns them off to run the
+    /// model over the measured strain range whatever its own curve does; up to where they
+    /// would have stopped it, the curve is the same point for point.
+    #[serde(default = "yes")]
+    pub post_peak_stop: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl Default for Controls {
     fn default() -> Self {
         Controls {
             dt_safety: dem_core::integrate::DEFAULT_SAFETY,
+            post_peak_stop: true,
         }
     }
 }
@@ -800,7 +810,8 @@ impl<R: Real> Test<R> {
         // A peak counts once the curve has stayed below it for POST_PEAK_STRAIN of axial
         // strain: at the start of loading q is noise around 0 and must not look like a fall.
         let (peak_q, peak_strain) = (self.st.peak_q, self.st.peak_strain);
-        let past_peak = ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
+        let past_peak =
+            self.controls.post_peak_stop && ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
         if past_peak && p.q() < 0.3 * peak_q {
             return Ok(Some(Stop::Fell));
         }
@@ -954,9 +965,24 @@ pub fn run<R: Real>(
     spec: &Specimen,
     model: &Model,
     cfg: &TriaxialConfig,
+    progress: impl FnMut(f64, f64, f64),
+) -> Result<TriaxialResult> {
+    run_with::<R>(spec, model, cfg, true, progress)
+}
+
+/// [`run`], with the post-peak stop rules optional (see [`Controls::post_peak_stop`]).
+pub fn run_with<R: Real>(
+    spec: &Specimen,
+    model: &Model,
+    cfg: &TriaxialConfig,
+    post_peak_stop: bool,
     mut progress: impl FnMut(f64, f64, f64),
 ) -> Result<TriaxialResult> {
-    let mut t = Test::<R>::new(spec, model, cfg, Controls::default())?;
+    let controls = Controls {
+        post_peak_stop,
+        ..Controls::default()
+    };
+    let mut t = Test::<R>::new(spec, model, cfg, controls)?;
     let mut snapshots = Vec::new();
     let mut events = |e: Event| match e {
         Event::Point(e, max, q) => progress(e, max, q),
