@@ -1,5 +1,8 @@
 //! One module per subcommand: flags in, validated configuration, run, outputs.
 
+pub mod compare;
 pub mod figures;
 pub mod pack;
+pub mod resume;
+pub mod sweep;
 pub mod triaxial;
