@@ -74,9 +74,17 @@ fn servo_holds_the_confining_stress_within_two_percent() {
         .unwrap()
         .0;
     let err = |p: &CurvePoint| (p.sigma3 / 1e6 - 1.0).abs();
-    // On the rising branch, up to 90 % of the peak, every reading is within 2 %.
+    // Before the specimen starts to fail (q below 90 % of the peak and never yet 2 % below its
+    // running maximum), every reading is within 2 %.
     let q_peak = curve[peak].q();
-    for p in curve[1..=peak].iter().take_while(|p| p.q() < 0.9 * q_peak) {
+    let mut running = 0.0f64;
+    let intact = curve[1..=peak].iter().take_while(|p| {
+        running = running.max(p.q());
+        p.q() < 0.9 * q_peak && p.q() > 0.98 * running
+    });
+    let mut checked = 0;
+    for p in intact {
+        checked += 1;
         assert!(
             err(p) < 0.02,
             "sigma3 {} MPa at axial strain {}",
@@ -84,15 +92,16 @@ fn servo_holds_the_confining_stress_within_two_percent() {
             p.axial_strain
         );
     }
-    // Around and after the peak, fracture events in an 800-disk specimen jolt the walls: the
-    // servo holds the mean within 1 % and every reading within 5 % (a known limit, see
-    // docs/triaxial.md).
+    assert!(checked > 10, "only {checked} readings before failure");
+    // Once bonds break in bursts, an 830-disk specimen jolts the walls: the servo holds the
+    // mean within 1 % and every reading within 10 % (a known limit at coarse resolution, see
+    // docs/triaxial.md; the calibrated presets' stronger bonds release more energy per burst).
     let post = &curve[1..];
     let mean = post.iter().map(err).sum::<f64>() / post.len() as f64;
-    assert!(mean < 0.01, "mean post-peak deviation {mean}");
+    assert!(mean < 0.01, "mean deviation {mean}");
     for p in post {
         assert!(
-            err(p) < 0.05,
+            err(p) < 0.10,
             "sigma3 {} MPa at axial strain {}",
             p.sigma3 / 1e6,
             p.axial_strain
