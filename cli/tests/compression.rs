@@ -11,12 +11,24 @@ use std::sync::OnceLock;
 /// A coarse specimen (Rmin 1.2 mm, about 800 disks), packed once for every test here.
 fn specimen() -> &'static Specimen {
     static SPEC: OnceLock<Specimen> = OnceLock::new();
-    SPEC.get_or_init(|| {
+    SPEC.get_or_init(|| pack(1.2e-3))
+}
+
+/// A finer specimen (Rmin 0.6 mm, about 3,300 disks) for the servo: in an 800-disk specimen
+/// a single bond burst throws grains a twentieth of the width across, and the wall reading
+/// jumps with it whatever the servo does.
+fn servo_specimen() -> &'static Specimen {
+    static SPEC: OnceLock<Specimen> = OnceLock::new();
+    SPEC.get_or_init(|| pack(0.6e-3))
+}
+
+fn pack(rmin: f64) -> Specimen {
+    {
         let m = Model::preset("sandstone-10").unwrap();
         let cfg = PackConfig {
             width: 0.0635,
             height: 0.127,
-            rmin: 1.2e-3,
+            rmin,
             rratio: 1.66,
             porosity: 0.16,
             seed: 3,
@@ -26,7 +38,7 @@ fn specimen() -> &'static Specimen {
         };
         let s = genesis::pack(&cfg, |_| {}).unwrap();
         Specimen::parse(&s.to_text(), "test").unwrap()
-    })
+    }
 }
 
 fn config(confining_mpa: f64, threads: usize, strain_rate: f64) -> TriaxialConfig {
@@ -46,6 +58,16 @@ fn run(material: &str, confining_mpa: f64, threads: usize) -> Vec<CurvePoint> {
 }
 
 fn run_at(material: &str, confining_mpa: f64, threads: usize, rate: f64) -> Vec<CurvePoint> {
+    run_on(specimen(), material, confining_mpa, threads, rate)
+}
+
+fn run_on(
+    spec: &Specimen,
+    material: &str,
+    confining_mpa: f64,
+    threads: usize,
+    rate: f64,
+) -> Vec<CurvePoint> {
     let m = Model::preset(material).unwrap();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -53,7 +75,7 @@ fn run_at(material: &str, confining_mpa: f64, threads: usize, rate: f64) -> Vec<
         .unwrap();
     pool.install(|| {
         triaxial::run::<f64>(
-            specimen(),
+            spec,
             &m,
             &config(confining_mpa, threads, rate),
             |_, _, _| {},
@@ -65,43 +87,23 @@ fn run_at(material: &str, confining_mpa: f64, threads: usize, rate: f64) -> Vec<
 
 #[test]
 fn servo_holds_the_confining_stress_within_two_percent() {
-    let curve = run_at("sandstone-10", 1.0, 2, 0.5);
-    assert!(curve.len() > 20);
+    let curve = run_on(servo_specimen(), "sandstone-10", 1.0, 2, 0.5);
+    assert!(curve.len() > 50);
     let peak = curve
         .iter()
         .enumerate()
         .max_by(|a, b| a.1.q().total_cmp(&b.1.q()))
         .unwrap()
         .0;
-    let err = |p: &CurvePoint| (p.sigma3 / 1e6 - 1.0).abs();
-    // Before the specimen starts to fail (q below 90 % of the peak and never yet 2 % below its
-    // running maximum), every reading is within 2 %.
-    let q_peak = curve[peak].q();
-    let mut running = 0.0f64;
-    let intact = curve[1..=peak].iter().take_while(|p| {
-        running = running.max(p.q());
-        p.q() < 0.9 * q_peak && p.q() > 0.98 * running
-    });
-    let mut checked = 0;
-    for p in intact {
-        checked += 1;
+    assert!(
+        peak + 10 < curve.len(),
+        "the run must go well past the peak"
+    );
+    // Every reading of the loading stage, through the peak and the post-peak, within 2 %.
+    for p in &curve[1..] {
+        let err = (p.sigma3 / 1e6 - 1.0).abs();
         assert!(
-            err(p) < 0.02,
-            "sigma3 {} MPa at axial strain {}",
-            p.sigma3 / 1e6,
-            p.axial_strain
-        );
-    }
-    assert!(checked > 10, "only {checked} readings before failure");
-    // Once bonds break in bursts, an 830-disk specimen jolts the walls: the servo holds the
-    // mean within 1 % and every reading within 10 % (a known limit at coarse resolution, see
-    // docs/triaxial.md; the calibrated presets' stronger bonds release more energy per burst).
-    let post = &curve[1..];
-    let mean = post.iter().map(err).sum::<f64>() / post.len() as f64;
-    assert!(mean < 0.01, "mean deviation {mean}");
-    for p in post {
-        assert!(
-            err(p) < 0.10,
+            err < 0.02,
             "sigma3 {} MPa at axial strain {}",
             p.sigma3 / 1e6,
             p.axial_strain
