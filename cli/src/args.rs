@@ -133,6 +133,13 @@ impl SpecimenArgs {
             threads: run.threads,
         };
         cfg.validate()?;
+        // Genesis runs an f64 world of the same size as the test's: refuse it before packing.
+        let n = cfg.disk_count();
+        crate::lab::check_memory(
+            n,
+            crate::lab::world_bytes::<f64>(n),
+            crate::lab::available_memory(),
+        )?;
         Ok(cfg)
     }
 

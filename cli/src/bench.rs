@@ -149,6 +149,13 @@ pub fn parse_packing(text: &str, name: &str) -> Result<Vec<PackedDisk>> {
                 &format!("0 <= y <= {HEIGHT} m (inside the box)"),
             ));
         }
+        if out.len() == crate::specimen::MAX_DISKS {
+            return Err(CliError::bad(
+                &format!("{name} line {no}"),
+                "one disk too many",
+                &format!("at most {} disks", crate::specimen::MAX_DISKS),
+            ));
+        }
         out.push(PackedDisk { x, y, r });
     }
     if out.is_empty() {
@@ -163,6 +170,17 @@ pub fn parse_packing(text: &str, name: &str) -> Result<Vec<PackedDisk>> {
 
 /// Reads and parses a packing file (see [`parse_packing`]).
 pub fn read_packing(path: &Path) -> Result<Vec<PackedDisk>> {
+    // A line per disk of at most about 80 bytes: a bigger file cannot be a packing we take.
+    let limit = 80 * crate::specimen::MAX_DISKS as u64;
+    if let Ok(m) = std::fs::metadata(path) {
+        if m.len() > limit {
+            return Err(CliError::bad(
+                "--packing",
+                format!("{} ({} bytes)", path.display(), m.len()),
+                &format!("a file of at most {limit} bytes"),
+            ));
+        }
+    }
     let text = std::fs::read_to_string(path).map_err(|e| {
         CliError::bad(
             "--packing",

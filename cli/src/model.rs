@@ -242,9 +242,11 @@ impl Model {
             let x = match v {
                 toml::Value::Float(f) => *f,
                 toml::Value::Integer(i) => *i as f64,
+                // The type, not the value: a table or array would spread the error over lines.
                 other => {
                     return Err(CliError::Input(format!(
-                        "{origin}: {k} = {other}: expected a number in {}",
+                        "{origin}: {k} = a {}: expected a number in {}",
+                        other.type_str(),
                         PARAMS
                             .iter()
                             .find(|p| p.name == k)
@@ -263,6 +265,7 @@ impl Model {
     pub fn apply_override(&mut self, kv: &str) -> Result<()> {
         let (k, v) = kv
             .split_once('=')
+            .filter(|(k, _)| !k.trim().is_empty())
             .ok_or_else(|| CliError::bad("--set", kv, "key=value with a model parameter name"))?;
         let x: f64 = v
             .trim()
@@ -372,6 +375,26 @@ impl Model {
     }
 }
 
+/// Largest model file read, bytes: a model is a dozen lines, so anything this big is not one
+/// (and is refused before it is read whole).
+pub const MAX_MODEL_FILE: u64 = 1 << 20;
+
+fn read_model_file(p: &std::path::Path) -> Result<String> {
+    let origin = format!("--model {}", p.display());
+    let meta =
+        std::fs::metadata(p).map_err(|e| CliError::Input(format!("{origin}: cannot read: {e}")))?;
+    if meta.len() > MAX_MODEL_FILE {
+        return Err(CliError::Input(format!(
+            "{origin}: {} bytes: accepted at most {MAX_MODEL_FILE} bytes (a model file is a few lines of TOML)",
+            meta.len()
+        )));
+    }
+    let bytes =
+        std::fs::read(p).map_err(|e| CliError::Input(format!("{origin}: cannot read: {e}")))?;
+    String::from_utf8(bytes)
+        .map_err(|_| CliError::Input(format!("{origin}: not a text file (invalid UTF-8)")))
+}
+
 /// Builds the model from `--material`, `--model FILE` and `--set` overrides, in that order.
 pub fn resolve(
     material: Option<&str>,
@@ -380,8 +403,7 @@ pub fn resolve(
 ) -> Result<Model> {
     let mut m = Model::preset(material.unwrap_or(DEFAULT_MATERIAL))?;
     if let Some(p) = model_file {
-        let text = std::fs::read_to_string(p)
-            .map_err(|e| CliError::Input(format!("--model {}: cannot read: {e}", p.display())))?;
+        let text = read_model_file(p)?;
         m = Model::from_toml(&text, m, &format!("--model {}", p.display()))?;
     }
     for s in sets {

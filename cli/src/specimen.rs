@@ -241,6 +241,11 @@ impl Specimen {
         }
         let count = count as usize;
         let seed = num("seed", -1.0, u64::MAX as f64)? as u64;
+        let rmin = num("rmin_mm", 0.0, 1e5)?;
+        let rratio = num("rratio", 0.0, 100.0)?;
+        // Genesis scales radii by a few per cent around [rmin, rratio rmin]; a radius far
+        // outside, or a disk outside the outline, is a file in other units or not a packing.
+        let (r_lo, r_hi) = (0.5 * rmin, 2.0 * rratio.max(1.0) * rmin);
         let mut disks = Vec::with_capacity(count);
         for (n, l) in lines {
             let l = l.trim();
@@ -273,6 +278,28 @@ impl Specimen {
             if v[2] <= 0.0 {
                 return Err(bad(n, format!("r_mm = {}: accepted > 0", v[2])));
             }
+            if v[2] < r_lo || v[2] > r_hi {
+                return Err(bad(
+                    n,
+                    format!(
+                        "r_mm = {}: accepted [{r_lo}, {r_hi}] for rmin_mm = {rmin} and rratio = {rratio} (is the file in mm?)",
+                        v[2]
+                    ),
+                ));
+            }
+            let [x, y, r] = v;
+            let inside = match shape {
+                Shape::Rectangle { width, height } => {
+                    (-r..=width + r).contains(&x) && (-r..=height + r).contains(&y)
+                }
+                Shape::Annulus { outer, .. } => x.hypot(y) <= 0.5 * outer + r,
+            };
+            if !inside {
+                return Err(bad(
+                    n,
+                    format!("the disk at ({x}, {y}) mm lies outside the specimen's outline (is the file in mm?)"),
+                ));
+            }
             if disks.len() == count {
                 return Err(bad(
                     n,
@@ -293,8 +320,8 @@ impl Specimen {
         Ok(Specimen {
             shape,
             seed,
-            rmin: num("rmin_mm", 0.0, 1e5)?,
-            rratio: num("rratio", 0.0, 100.0)?,
+            rmin,
+            rratio,
             porosity: num("porosity", -1.0, 1.0)?,
             emod: num("emod_mpa", 0.0, 1e9)?,
             disks,

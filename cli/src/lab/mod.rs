@@ -19,6 +19,52 @@ pub const SKIN: f64 = 0.15;
 /// Contacts reserved per disk: bonds (about 2 per disk), pairs within the skin, and margin.
 pub const CONTACTS_PER_DISK: usize = 6;
 
+/// Bytes a lab world of `n` disks takes in precision `R`: every per-disk and per-contact
+/// array the kernel allocates at construction (it never grows them).
+pub fn world_bytes<R: Real>(n: usize) -> u64 {
+    use dem_core::contacts::{Contact, WallContact};
+    use std::mem::size_of;
+    // Disk, reference position, wall load (force and torque), adjacency start, 3 grid arrays.
+    let per_disk =
+        size_of::<Disk<R>>() + 2 * size_of::<V2<R>>() + size_of::<R>() + 4 * size_of::<u32>();
+    // Contacts and their spare list, interactions, adjacency, wall contacts and their spare.
+    let per_contact = 2 * size_of::<Contact<R, BondedHistory<R, ()>>>()
+        + size_of::<Interaction<R>>()
+        + 2 * size_of::<u32>()
+        + 2 * size_of::<WallContact<R>>();
+    (n as u64) * (per_disk as u64 + (CONTACTS_PER_DISK * per_contact) as u64)
+}
+
+/// Memory the system can give now, bytes (`MemAvailable` of /proc/meminfo), if known.
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses, up front, a world of `n` disks that needs more than `available` bytes (a run
+/// that swaps or is killed by the OOM killer after minutes of genesis helps nobody).
+pub fn check_memory(n: usize, needed: u64, available: Option<u64>) -> Result<()> {
+    if n > crate::specimen::MAX_DISKS {
+        return Err(CliError::Input(format!(
+            "a specimen of {n} disks exceeds the capacity of {} disks",
+            crate::specimen::MAX_DISKS
+        )));
+    }
+    if let Some(avail) = available {
+        if needed > avail {
+            let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+            return Err(CliError::Input(format!(
+                "a specimen of {n} disks needs about {:.2} GiB of memory for its world; {:.2} GiB are available (coarsen it with a larger --rmin)",
+                gib(needed),
+                gib(avail)
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Loads the specimen's disks into a world with the model's law, installs bonds, and sets the
 /// time step from the bonded stiffness. Walls are the driver's business.
 pub fn build_world<R: Real>(
@@ -34,6 +80,7 @@ pub fn build_world<R: Real>(
     if n == 0 {
         return Err(CliError::Input("the specimen holds no disks".into()));
     }
+    check_memory(n, world_bytes::<R>(n), available_memory())?;
     let mut cfg = WorldConfig::new(R::of(1e-9), R::of(SKIN * spec.rmin_si()));
     cfg.damping = R::of(model.damping);
     let mut w = LabWorld::<R>::new(cfg, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;

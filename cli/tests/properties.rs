@@ -1,0 +1,148 @@
+//! Property tests of every parser a user's input reaches: the specimen file, the model TOML,
+//! `--set`, the benchmark packing and the checkpoint file. None may panic on any input; what
+//! they accept must satisfy their documented ranges; what they write they read back exactly.
+
+use dem_cli::bench::{parse_packing, HEIGHT, WIDTH};
+use dem_cli::checkpoint;
+use dem_cli::model::{Model, PARAMS};
+use dem_cli::specimen::{Shape, Specimen};
+use proptest::prelude::*;
+
+/// Text made of the pieces the parsers look for, so that random inputs get past the first
+/// line often and reach the deeper branches, mixed with arbitrary characters.
+fn texty() -> impl Strategy<Value = String> {
+    let fixed = prop::sample::select(vec![
+        "# dem specimen v1\n",
+        "shape = rectangle\n",
+        "shape = annulus\n",
+        "width_mm = 63.5\n",
+        "height_mm = 127\n",
+        "outer_mm = 100\n",
+        "inner_mm = 20\n",
+        "disks = 2\n",
+        "seed = 1\nrmin_mm = 1\nrratio = 1.66\nporosity = 0.16\nemod_mpa = 1000\n",
+        "x_mm y_mm r_mm\n",
+        "1 1 1\n",
+        "NaN inf -1\n",
+        "emod = 1e3\n",
+        "pb_ten = nan\n",
+        "[table]\n",
+        "= = =\n",
+        "0.01 0.02 0.0005\n",
+    ])
+    .prop_map(String::from);
+    let piece = prop_oneof![4 => fixed, 1 => "[ -~]{0,20}\n", 1 => any::<String>()];
+    prop::collection::vec(piece, 0..12).prop_map(|v| v.concat())
+}
+
+fn specimen() -> impl Strategy<Value = Specimen> {
+    (
+        1u64..1000,
+        0.5..2.0f64,
+        1.0..2.0f64,
+        prop::collection::vec((0.0..1.0f64, 0.0..1.0f64, 0.0..1.0f64), 1..40),
+    )
+        .prop_map(|(seed, rmin, rratio, ds)| Specimen {
+            shape: Shape::Rectangle {
+                width: 63.5,
+                height: 127.0,
+            },
+            seed,
+            rmin,
+            rratio,
+            porosity: 0.16,
+            emod: 1000.0,
+            disks: ds
+                .into_iter()
+                .map(|(x, y, r)| [x * 63.5, y * 127.0, rmin * (1.0 + r * (rratio - 1.0))])
+                .collect(),
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, .. ProptestConfig::default() })]
+
+    #[test]
+    fn the_specimen_parser_never_panics(text in texty()) {
+        if let Ok(s) = Specimen::parse(&text, "fuzz") {
+            prop_assert!(s.disks.iter().all(|d| d.iter().all(|x| x.is_finite()) && d[2] > 0.0));
+            prop_assert!(s.rmin > 0.0 && s.rratio > 0.0);
+        }
+    }
+
+    #[test]
+    fn a_written_specimen_reads_back_exactly(s in specimen()) {
+        prop_assert_eq!(Specimen::parse(&s.to_text(), "round trip").unwrap(), s);
+    }
+
+    #[test]
+    fn a_damaged_specimen_file_is_an_error_not_a_panic(
+        s in specimen(), cut in 0usize..4000, byte in any::<u8>(), at in 0usize..4000
+    ) {
+        let mut b = s.to_text().into_bytes();
+        let at = at.min(b.len() - 1);
+        b[at] = byte;
+        b.truncate(cut.max(1).min(b.len()));
+        let _ = Specimen::parse(&String::from_utf8_lossy(&b), "damaged");
+    }
+
+    #[test]
+    fn the_model_parser_never_panics_and_accepts_only_ranges(text in texty()) {
+        let base = Model::preset("sandstone-10").unwrap();
+        if let Ok(m) = Model::from_toml(&text, base, "fuzz") {
+            // Whatever it accepted passes the range check again, key by key.
+            for p in PARAMS {
+                let mut again = base;
+                prop_assert!(again.set(p.name, m.get(p.name).unwrap()).is_ok(), "{}", p.name);
+            }
+        }
+    }
+
+    #[test]
+    fn the_model_parser_reads_any_key_value_it_is_given(
+        key in prop::sample::select(PARAMS.iter().map(|p| p.name).collect::<Vec<_>>()),
+        x in prop_oneof![any::<f64>(), -1e7..1e7f64],
+    ) {
+        let base = Model::preset("sandstone-10").unwrap();
+        let text = format!("{key} = {x:?}\n");
+        let doc = PARAMS.iter().find(|p| p.name == key).unwrap();
+        let in_range = x.is_finite() && x <= doc.max && (x > doc.min || (!doc.open_min && x == doc.min));
+        match Model::from_toml(&text, base, "t") {
+            Ok(m) => prop_assert!(in_range && m.get(key) == Some(x), "{text}"),
+            Err(e) => prop_assert!(!in_range || text.contains("inf") || text.contains("NaN"), "{text}: {e}"),
+        }
+    }
+
+    #[test]
+    fn the_set_parser_never_panics(kv in "[ -~]{0,30}") {
+        let mut m = Model::preset("sandstone-10").unwrap();
+        let before = m;
+        if m.apply_override(&kv).is_err() {
+            prop_assert_eq!(m, before, "a refused --set changed the model");
+        }
+    }
+
+    #[test]
+    fn the_packing_parser_never_panics(text in texty()) {
+        if let Ok(ds) = parse_packing(&text, "fuzz") {
+            for d in ds {
+                prop_assert!(d.r > 0.0 && (0.0..=WIDTH).contains(&d.x) && (0.0..=HEIGHT).contains(&d.y));
+            }
+        }
+    }
+
+    #[test]
+    fn the_checkpoint_reader_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..200),
+                                          magic in any::<bool>()) {
+        let mut b = bytes;
+        if magic {
+            // Past the magic and format, so the decoder itself meets the noise.
+            let mut h = b"dem-ckpt".to_vec();
+            h.extend_from_slice(&checkpoint::FORMAT.to_le_bytes());
+            h.extend(b);
+            b = h;
+        }
+        let _ = checkpoint::from_bytes(&b, "fuzz");
+        let _ = checkpoint::decode::<dem_cli::lab::triaxial::DriverState>(&b, "fuzz");
+    }
+}
