@@ -319,7 +319,9 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
         .map(|(i, n)| (n.clone(), i))
         .collect();
     let cols = Columns { names, index };
-    let header_line = rdr.position().line().max(1);
+    // After the header the reader stands at the start of the next line (comment lines before
+    // the header are counted too).
+    let header_line = rdr.position().line().saturating_sub(1).max(1);
     let header_missing = |name: &str, what: &str| {
         CliError::Input(format!(
             "{file}:{header_line}: missing column {name} ({what}); the header has: {}",

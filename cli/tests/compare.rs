@@ -1,0 +1,292 @@
+//! `dem-cli compare` at coarse resolution: a run compared with itself, campaigns made with one
+//! parameter changed landing their largest error in the stage that parameter governs, the
+//! scalar form, and the bad-input cases (exit 2, file:line:column, no output folder).
+
+use dem_cli::args::Precision;
+use dem_cli::compare::campaign::{self, Measured};
+use dem_cli::compare::{compare_curve, model_max_strain, run_test, RunSettings, STAGES};
+use dem_cli::genesis::{self, PackConfig, DEFAULT_SIGMA0};
+use dem_cli::model::Model;
+use dem_cli::output::csv::triaxial_curve;
+use dem_cli::specimen::Specimen;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// A coarse specimen (Rmin 1.2 mm, about 800 disks), packed once for every test here.
+fn specimen() -> &'static Specimen {
+    static SPEC: OnceLock<Specimen> = OnceLock::new();
+    SPEC.get_or_init(|| {
+        let m = Model::preset("sandstone-10").unwrap();
+        let cfg = PackConfig {
+            width: 0.0635,
+            height: 0.127,
+            rmin: 1.2e-3,
+            rratio: 1.66,
+            porosity: 0.16,
+            seed: 3,
+            emod: m.emod * 1e6,
+            kratio: m.kratio,
+            density: m.density,
+            sigma0: DEFAULT_SIGMA0,
+            threads: 1,
+        };
+        let s = genesis::pack(&cfg, |_| {}).unwrap();
+        Specimen::parse(&s.to_text(), "test").unwrap()
+    })
+}
+
+const RATE: f64 = 0.5;
+
+fn settings() -> RunSettings {
+    RunSettings {
+        strain_rate: RATE,
+        output_every: 1e-4,
+        precision: Precision::F64,
+        seed: 1,
+    }
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dem-compare-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs dem-cli in `dir`; returns (exit code, stdout, stderr).
+fn dem(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_dem-cli"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// The stage with the largest error when a 1 MPa triaxial run of sandstone-10 with `set`
+/// applied serves as the measurement and plain sandstone-10 as the model.
+fn worst_stage(set: (&str, f64)) -> usize {
+    let base = Model::preset("sandstone-10").unwrap();
+    let mut changed = base;
+    changed.set(set.0, set.1).unwrap();
+    let measured = run_test(specimen(), &changed, &settings(), 1e6, 0.012, true).unwrap();
+    let text = triaxial_curve("lab", "triaxial", 1.0, &measured.curve);
+    let m = campaign::read_from(text.as_bytes(), "made.csv").unwrap();
+    let Measured::Curve(t) = &m[0] else {
+        panic!("a curve campaign")
+    };
+    let model = run_test(
+        specimen(),
+        &base,
+        &settings(),
+        1e6,
+        model_max_strain(t),
+        false,
+    )
+    .unwrap();
+    let c = compare_curve(t, &model.curve);
+    let errors: Vec<f64> = c.stage_errors.iter().map(|e| e.unwrap_or(0.0)).collect();
+    let worst = (0..5)
+        .max_by(|&a, &b| errors[a].total_cmp(&errors[b]))
+        .unwrap();
+    eprintln!("{set:?}: stage errors {errors:?}, worst {}", STAGES[worst]);
+    worst
+}
+
+#[test]
+fn a_stiffer_contact_fails_before_the_peak() {
+    let w = worst_stage(("emod", 2000.0));
+    assert!(
+        STAGES[w] == "elastic" || STAGES[w] == "pre_peak",
+        "emod changed: worst stage {}",
+        STAGES[w]
+    );
+}
+
+#[test]
+fn a_stronger_bond_fails_at_the_peak_or_later() {
+    let w = worst_stage(("pb_ten", 4.5));
+    assert!(w >= 2, "pb_ten changed: worst stage {}", STAGES[w]);
+}
+
+#[test]
+fn a_run_compared_with_itself_has_no_error() {
+    let dir = scratch("self");
+    std::fs::write(dir.join("spec.txt"), specimen().to_text()).unwrap();
+    let common = [
+        "--specimen",
+        "spec.txt",
+        "--strain-rate",
+        "0.5",
+        "--threads",
+        "1",
+    ];
+    let mut args = vec!["uniaxial", "--max-strain", "0.006", "--out", "run"];
+    args.extend(common);
+    let (code, _, err) = dem(&dir, &args);
+    assert_eq!(code, 0, "{err}");
+    // Table 1's form, from the run's own summary: a UCS and a Poisson's ratio.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
+            .unwrap();
+    let table = format!(
+        "# made from run/summary.json\ntest,kind,confining_mpa,property,value\n\
+         scalars,uniaxial,0,ucs_mpa,{}\nscalars,uniaxial,0,poisson_ratio,{}\n",
+        summary["peak_deviatoric_mpa"], summary["poisson_ratio"]
+    );
+    std::fs::write(dir.join("table.csv"), table).unwrap();
+    let mut args = vec![
+        "compare",
+        "--measured",
+        "run/curve.csv",
+        "--measured",
+        "table.csv",
+        "--max-strain",
+        "0.006",
+        "--json",
+        "--out",
+        "cmp",
+    ];
+    args.extend(common);
+    let (code, out, err) = dem(&dir, &args);
+    assert_eq!(code, 0, "{err}");
+    let r: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let overall = r["overall_error"].as_f64().unwrap();
+    assert!(overall < 1e-6, "self-comparison error {overall}");
+    let tests = r["tests"].as_array().unwrap();
+    assert_eq!(tests.len(), 2);
+    assert_eq!(tests[0]["test"], "uniaxial");
+    assert_eq!(tests[1]["test"], "scalars");
+    for t in tests {
+        assert!(t["error"].as_f64().unwrap() < 1e-6, "{t}");
+    }
+    for s in STAGES {
+        assert!(
+            tests[0]["stages"][s].as_f64().is_some(),
+            "stage {s} missing"
+        );
+    }
+    assert!(r["worst"]["test"].is_string() && r["worst"]["stage"].is_string());
+    assert!(!out.contains("NaN"));
+    for f in ["report.html", "report.json", "01-uniaxial.svg"] {
+        assert!(dir.join("cmp").join(f).is_file(), "{f} not written");
+    }
+    let svg = std::fs::read_to_string(dir.join("cmp/01-uniaxial.svg")).unwrap();
+    roxmltree::Document::parse(&svg).expect("the plot is well-formed XML");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Writes `text` as `bad.csv`, runs compare on it, and checks the refusal.
+fn rejects(name: &str, text: &str, mentions: &[&str]) {
+    let dir = scratch(name);
+    std::fs::write(dir.join("bad.csv"), text).unwrap();
+    let (code, _, err) = dem(
+        &dir,
+        &[
+            "compare",
+            "--measured",
+            "bad.csv",
+            "--out",
+            "result",
+            "--rmin",
+            "1.2",
+        ],
+    );
+    assert_eq!(code, 2, "{name}: exit code {code}, stderr: {err}");
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("error"))
+        .unwrap_or_else(|| panic!("{name}: no error line in {err}"));
+    for m in mentions {
+        assert!(line.contains(m), "{name}: {line:?} should mention {m:?}");
+    }
+    assert!(
+        !dir.join("result").exists(),
+        "{name}: an output folder was left behind"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+const HEAD: &str = "test,kind,confining_mpa,axial_strain,deviatoric_mpa\n";
+
+fn rows(n: usize) -> String {
+    (0..n)
+        .map(|i| format!("t,triaxial,2,{},{}\n", i as f64 * 1e-3, i))
+        .collect()
+}
+
+#[test]
+fn a_missing_column_is_refused() {
+    rejects(
+        "missing",
+        "test,kind,confining_mpa,axial_strain\nt,triaxial,2,0.001\n",
+        &["bad.csv:2", "deviatoric_mpa"],
+    );
+    rejects(
+        "no-kind",
+        "test,axial_strain\nt,0.1\n",
+        &["bad.csv:1", "kind"],
+    );
+}
+
+#[test]
+fn a_non_numeric_cell_is_refused() {
+    rejects(
+        "non-numeric",
+        &format!("{HEAD}{}t,triaxial,2,0.01,abc\n", rows(6)),
+        &["bad.csv:8", "column 5", "deviatoric_mpa", "abc"],
+    );
+}
+
+#[test]
+fn an_unknown_kind_is_refused() {
+    rejects(
+        "kind",
+        &format!("{HEAD}t,brazilian,2,0,0\n{}", rows(6)),
+        &["bad.csv:2", "column 2", "kind", "brazilian"],
+    );
+}
+
+#[test]
+fn a_test_with_too_few_points_is_refused() {
+    rejects(
+        "few",
+        &format!("{HEAD}{}", rows(3)),
+        &["bad.csv:2", "column 1", "test", "3 point"],
+    );
+}
+
+#[test]
+fn twhc_rows_are_read_but_not_yet_compared() {
+    let mut text = String::from("test,kind,confining_mpa,pressure_mpa,convergence_mm\n");
+    for i in 0..6 {
+        text.push_str(&format!("hole,twhc,5,{i},{}\n", 0.01 * i as f64));
+    }
+    rejects("twhc", &text, &["bad.csv:2", "twhc", "not supported yet"]);
+}
+
+#[test]
+fn a_file_of_a_million_rows_streams() {
+    use std::io::Write;
+    let dir = scratch("big");
+    let path = dir.join("big.csv");
+    {
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+        f.write_all(HEAD.as_bytes()).unwrap();
+        for k in 0..4 {
+            for i in 0..250_000u32 {
+                writeln!(f, "t{k},uniaxial,0,{},{}", f64::from(i) * 1e-7, i % 1000).unwrap();
+            }
+        }
+    }
+    let m = campaign::read(&path).unwrap();
+    assert_eq!(m.len(), 4);
+    let Measured::Curve(t) = &m[3] else { panic!() };
+    assert_eq!(t.strain.len(), 250_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
