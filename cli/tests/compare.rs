@@ -26,8 +26,6 @@ fn specimen() -> &'static Specimen {
             porosity: 0.16,
             seed: 3,
             emod: m.emod * 1e6,
-            kratio: m.kratio,
-            density: m.density,
             sigma0: DEFAULT_SIGMA0,
             threads: 1,
         };
