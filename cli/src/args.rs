@@ -188,6 +188,14 @@ pub fn output_dir(out: Option<&PathBuf>, default: &str) -> Result<PathBuf> {
     Ok(dir)
 }
 
+/// A rayon pool of `threads` workers for one run's force evaluation or its parallel tests.
+pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| CliError::Other(format!("cannot start {threads} threads: {e}")))
+}
+
 /// Creates the output folder (only once the inputs have been validated and the run is done).
 pub fn create_dir(dir: &std::path::Path) -> Result<()> {
     std::fs::create_dir_all(dir)

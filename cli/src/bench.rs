@@ -361,10 +361,7 @@ pub fn bench_in<R: Real>(
     if threads == 0 {
         return Err(CliError::bad("--threads", threads, "an integer >= 1"));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| CliError::Other(format!("cannot start {threads} threads: {e}")))?;
+    let pool = crate::args::thread_pool(threads)?;
     let mut w = build_world_in::<R>(disks, bx, threads > 1)?;
     let rebuilds0 = w.rebuilds();
     let elapsed = pool.install(|| -> Result<f64> {

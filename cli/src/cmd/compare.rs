@@ -119,9 +119,6 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         )));
     }
     let dir = output_dir(a.out.as_ref(), "compare")?;
-    if a.specimen.specimen.is_none() {
-        a.specimen.pack_config(&model, &a.run)?;
-    }
     let (spec, _) = a.specimen.obtain(&model, &a.run)?;
     let settings = RunSettings {
         strain_rate: a.strain_rate,
@@ -129,10 +126,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         precision: a.run.precision,
         seed: a.run.seed,
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.run.threads)
-        .build()
-        .map_err(|e| CliError::Other(format!("cannot start {} threads: {e}", a.run.threads)))?;
+    let pool = crate::args::thread_pool(a.run.threads)?;
     eprintln!(
         "running the model for {} test(s), {} at a time",
         measured.len(),

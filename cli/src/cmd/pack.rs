@@ -34,10 +34,7 @@ pub fn run(a: &PackArgs) -> Result<()> {
     let model = a.model.resolve()?;
     let cfg = a.specimen.pack_config(&model, &a.run)?;
     let started = std::time::Instant::now();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.run.threads)
-        .build()
-        .map_err(|e| CliError::Other(format!("cannot start {} threads: {e}", a.run.threads)))?;
+    let pool = crate::args::thread_pool(a.run.threads)?;
     let spec =
         pool.install(|| crate::genesis::pack(&cfg, |stage| eprintln!("genesis: {stage}")))?;
     atomic::write(&a.out, spec.to_text().as_bytes())?;

@@ -142,9 +142,6 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     }
     let label = names.join("+");
     let dir = output_dir(a.out.as_ref(), &format!("sweep-{label}"))?;
-    if a.specimen.specimen.is_none() {
-        a.specimen.pack_config(&base, &a.run)?;
-    }
     let (spec, _) = a.specimen.obtain(&base, &a.run)?;
     let settings = RunSettings {
         strain_rate: a.strain_rate,
@@ -152,10 +149,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         precision: a.run.precision,
         seed: a.run.seed,
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.run.threads)
-        .build()
-        .map_err(|e| CliError::Other(format!("cannot start {} threads: {e}", a.run.threads)))?;
+    let pool = crate::args::thread_pool(a.run.threads)?;
     eprintln!(
         "sweeping {label} over {} value(s), {} at a time",
         values.len(),

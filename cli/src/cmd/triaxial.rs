@@ -190,9 +190,6 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         format!("triaxial-{confining}MPa")
     };
     let dir = output_dir(a.out.as_ref(), &label)?;
-    if a.specimen.specimen.is_none() {
-        a.specimen.pack_config(&model, &a.run)?;
-    }
     let (spec, packed) = a.specimen.obtain(&model, &a.run)?;
     let job = Job {
         name: name.to_string(),
@@ -239,10 +236,7 @@ fn execute(
     started: Instant,
 ) -> Result<()> {
     let threads = job.cfg.threads;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| CliError::Other(format!("cannot start {threads} threads: {e}")))?;
+    let pool = crate::args::thread_pool(threads)?;
     pool.install(|| match job.precision.as_str() {
         "f32" => drive::<f32>(dir, &job, &spec, from, started),
         _ => drive::<f64>(dir, &job, &spec, from, started),
