@@ -1,9 +1,10 @@
 //! Property tests of every parser a user's input reaches: the specimen file, the model TOML,
-//! `--set`, the benchmark packing and the checkpoint file. None may panic on any input; what
+//! `--set`, the benchmark packing, the checkpoint file and the campaign CSV. None may panic on any input; what
 //! they accept must satisfy their documented ranges; what they write they read back exactly.
 
 use dem_cli::bench::{parse_packing, HEIGHT, WIDTH};
 use dem_cli::checkpoint;
+use dem_cli::compare::campaign::{read_from, Measured};
 use dem_cli::model::{Model, PARAMS};
 use dem_cli::specimen::{Shape, Specimen};
 use proptest::prelude::*;
@@ -57,6 +58,85 @@ fn specimen() -> impl Strategy<Value = Specimen> {
                 .map(|(x, y, r)| [x * 63.5, y * 127.0, rmin * (1.0 + r * (rratio - 1.0))])
                 .collect(),
         })
+}
+
+/// Campaign files of the three forms (compression curves, TWHC curves, scalar tables): the
+/// form's columns in a random order, rows that mostly follow a plausible test (rising strain or
+/// pressure, with reversals as in unload-reload loops), and noise (NaN, infinities, non-numbers,
+/// blanks, a row of the wrong width) often enough that every refusal is reached too.
+fn campaigny() -> impl Strategy<Value = String> {
+    let form = prop_oneof![
+        Just(vec![
+            "test",
+            "kind",
+            "confining_mpa",
+            "axial_strain",
+            "deviatoric_mpa",
+            "lateral_strain"
+        ]),
+        Just(vec![
+            "test",
+            "kind",
+            "confining_mpa",
+            "axial_strain",
+            "deviatoric_mpa"
+        ]),
+        Just(vec!["test", "kind", "pressure_mpa", "convergence_mm"]),
+        Just(vec!["test", "kind", "confining_mpa", "property", "value"]),
+    ];
+    form.prop_shuffle().prop_flat_map(|cols| {
+        let kind = if cols.contains(&"pressure_mpa") {
+            Just("twhc").boxed()
+        } else {
+            prop::sample::select(vec!["triaxial", "uniaxial"]).boxed()
+        };
+        let rows = prop::collection::vec(
+            (
+                0..2usize,
+                -1.0f64..3.0,
+                0.0f64..12.0,
+                0..60usize,
+                any::<u8>(),
+            ),
+            0..60,
+        );
+        (Just(cols), kind, rows).prop_map(|(cols, kind, rows)| {
+            let mut text = cols.join(",") + "\n";
+            let noise = ["NaN", "inf", "-1e400", "", "x", "\"q\""];
+            for (k, (test, step, stress, prop, roll)) in rows.iter().enumerate() {
+                let cells: Vec<String> = cols
+                    .iter()
+                    .map(|c| match *c {
+                        "test" => ["a", "b"][*test].to_string(),
+                        "kind" => kind.to_string(),
+                        "confining_mpa" => if kind == "triaxial" { "2" } else { "0" }.to_string(),
+                        "axial_strain" | "convergence_mm" => (1e-4 * (k as f64 + step)).to_string(),
+                        "pressure_mpa" => (0.1 * (k as f64 + step)).to_string(),
+                        "lateral_strain" => (-3e-5 * (k as f64)).to_string(),
+                        "property" => {
+                            ["ucs_mpa", "poisson_ratio", "bulk_density_kg_m3"][prop % 3].to_string()
+                        }
+                        _ => stress.to_string(),
+                    })
+                    .enumerate()
+                    .map(|(ci, v)| {
+                        if *roll as usize == ci * 7 {
+                            noise[ci % noise.len()].to_string()
+                        } else {
+                            v
+                        }
+                    })
+                    .collect();
+                let width = if *roll == 255 {
+                    cells.len() - 1
+                } else {
+                    cells.len()
+                };
+                text += &(cells[..width].join(",") + "\n");
+            }
+            text
+        })
+    })
 }
 
 proptest! {
@@ -144,5 +224,30 @@ proptest! {
         }
         let _ = checkpoint::from_bytes(&b, "fuzz");
         let _ = checkpoint::decode::<dem_cli::lab::triaxial::DriverState>(&b, "fuzz");
+    }
+
+    #[test]
+    fn the_campaign_reader_never_panics_and_accepts_only_well_formed_tests(text in campaigny()) {
+        let Ok(tests) = read_from(text.as_bytes(), "prop") else { return Ok(()); };
+        for t in &tests {
+            match t {
+                Measured::Curve(c) => {
+                    prop_assert_eq!(c.strain.len(), c.q.len());
+                    prop_assert!(c.strain.windows(2).all(|w| w[0] < w[1]));
+                    prop_assert!(c.strain.iter().chain(&c.q).all(|v| v.is_finite()));
+                    if let Some(l) = &c.lateral {
+                        prop_assert_eq!(l.len(), c.strain.len());
+                        prop_assert!(l.iter().all(|v| v.is_finite()));
+                    }
+                }
+                Measured::Twhc(h) => {
+                    prop_assert_eq!(h.pressure.len(), h.convergence.len());
+                    prop_assert!(h.pressure.iter().chain(&h.convergence).all(|v| v.is_finite()));
+                }
+                Measured::Scalar(s) => {
+                    prop_assert!(s.properties.iter().all(|(_, v)| v.is_finite()));
+                }
+            }
+        }
     }
 }
