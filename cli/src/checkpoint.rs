@@ -217,6 +217,81 @@ pub fn clean_temporaries(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A checkpointed run: a state machine advanced one tick (one time step) at a time, whose
+/// whole future lives in what its checkpoint saves.
+pub trait Resumable {
+    /// Whether the run has ended (a stop rule, or an instability).
+    fn done(&self) -> bool;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+}
+
+/// Opens a run's folder: a fresh run creates it (only now, with every input checked and the
+/// world built), saves the specimen it packed and its first checkpoint; a resumed run sweeps
+/// up the temporaries a kill left and says where it resumes.
+pub fn begin(
+    dir: &Path,
+    resumed: Option<(&str, u64)>,
+    packed_specimen: Option<&str>,
+    save: impl FnOnce() -> Result<()>,
+) -> Result<()> {
+    match resumed {
+        None => {
+            crate::args::create_dir(dir)?;
+            if let Some(text) = packed_specimen {
+                atomic::write(&dir.join("specimen.txt"), text.as_bytes())?;
+            }
+            save()
+        }
+        Some((name, step)) => {
+            clean_temporaries(dir)?;
+            eprintln!("resuming {name} in {} at step {step}", dir.display());
+            Ok(())
+        }
+    }
+}
+
+/// Ticks `t` to its end, checkpointing every `every` steps (0: never between) and on Ctrl-C,
+/// which ends the run with [`CliError::Interrupted`]. The outer error is a failed checkpoint
+/// write; the inner result is how the run ended (its curve so far stays valid either way).
+pub fn run_loop<T: Resumable>(
+    t: &mut T,
+    dir: &Path,
+    every: u64,
+    mut tick: impl FnMut(&mut T) -> Result<()>,
+    mut save: impl FnMut(&T) -> Result<()>,
+) -> Result<Result<()>> {
+    crate::interrupt::install();
+    loop {
+        if t.done() {
+            return Ok(Ok(()));
+        }
+        if let Err(e) = tick(t) {
+            return Ok(Err(e));
+        }
+        if every > 0 && t.steps() % every == 0 {
+            save(t)?;
+        }
+        if crate::interrupt::requested() {
+            save(t)?;
+            return Ok(Err(CliError::Interrupted(format!(
+                "interrupted at step {}: checkpoint written; continue with `dem-cli resume {}`",
+                t.steps(),
+                dir.display()
+            ))));
+        }
+    }
+}
+
+/// After the outputs are written: a complete run no longer needs its checkpoint, nor does an
+/// unstable one (it would only repeat itself); an interrupted one keeps it for `resume`.
+pub fn finish(dir: &Path, outcome: &Result<()>) -> Result<()> {
+    match outcome {
+        Ok(()) | Err(CliError::Unstable(_)) => remove(dir),
+        Err(_) => Ok(()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -24,7 +24,9 @@ enum Command {
     Triaxial(dem_cli::cmd::triaxial::TriaxialArgs),
     /// Unconfined compression (UCS): the triaxial test at 0 MPa.
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
-    /// Continue a checkpointed run (triaxial, uniaxial) in its output folder.
+    /// Thick-walled hollow cylinder: borehole convergence and breakout (or --geometry plate).
+    Twhc(Box<dem_cli::cmd::twhc::TwhcArgs>),
+    /// Continue a checkpointed run (triaxial, uniaxial, twhc) in its output folder.
     Resume(dem_cli::cmd::resume::ResumeArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(dem_cli::cmd::compare::CompareArgs),
@@ -48,6 +50,7 @@ fn main() -> ExitCode {
         Command::Pack(a) => dem_cli::cmd::pack::run(&a),
         Command::Triaxial(a) => dem_cli::cmd::triaxial::run("triaxial", a.confining, &a.test),
         Command::Uniaxial(a) => dem_cli::cmd::triaxial::run("uniaxial", 0.0, &a),
+        Command::Twhc(a) => dem_cli::cmd::twhc::run(&a),
         Command::Resume(a) => dem_cli::cmd::resume::run(&a),
         Command::Compare(a) => dem_cli::cmd::compare::run(&a),
         Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),

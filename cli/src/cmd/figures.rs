@@ -66,10 +66,9 @@ pub fn snapshot_name(k: usize) -> String {
     format!("snapshot-{k:04}.vtp")
 }
 
-/// Writes snapshot `k` as `snapshot-NNNN.vtp` (as it is taken, so that a long run does not
-/// hold its snapshots in memory or in its checkpoints).
-pub fn snapshot(dir: &Path, k: usize, s: &Snapshot) -> Result<()> {
-    let disks: Vec<vtk::SnapshotDisk> = s
+/// A snapshot's disks and bonds as the VTK and picture writers take them.
+pub fn vtk_parts(s: &Snapshot) -> (Vec<vtk::SnapshotDisk>, Vec<vtk::SnapshotBond>) {
+    let disks = s
         .disks
         .iter()
         .map(|d| vtk::SnapshotDisk {
@@ -82,14 +81,30 @@ pub fn snapshot(dir: &Path, k: usize, s: &Snapshot) -> Result<()> {
             spin: d[6],
         })
         .collect();
-    let bonds: Vec<vtk::SnapshotBond> = s
+    let bonds = s
         .bonds
         .iter()
         .map(|&(i, j, kind)| vtk::SnapshotBond { i, j, kind })
         .collect();
+    (disks, bonds)
+}
+
+/// Writes snapshot `k` as `snapshot-NNNN.vtp` (as it is taken, so that a long run does not
+/// hold its snapshots in memory or in its checkpoints).
+pub fn snapshot(dir: &Path, k: usize, s: &Snapshot) -> Result<()> {
+    let (disks, bonds) = vtk_parts(s);
     atomic::write(
         &dir.join(snapshot_name(k)),
         vtk::vtp(&disks, &bonds, s.time).as_bytes(),
+    )
+}
+
+/// Writes `damage.svg`: the specimen of `s` with its broken bonds coloured by kind.
+pub fn damage(dir: &Path, s: &Snapshot, title: &str) -> Result<()> {
+    let (disks, bonds) = vtk_parts(s);
+    atomic::write(
+        &dir.join("damage.svg"),
+        crate::output::picture::damage_svg(&disks, &bonds, title).as_bytes(),
     )
 }
 

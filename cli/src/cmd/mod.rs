@@ -6,3 +6,4 @@ pub mod pack;
 pub mod resume;
 pub mod sweep;
 pub mod triaxial;
+pub mod twhc;

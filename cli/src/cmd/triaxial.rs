@@ -5,7 +5,7 @@
 //! `--checkpoint-every` steps and on Ctrl-C. A resumed run continues from the checkpoint's
 //! exact step and writes the same bytes as a run never stopped, `wall_seconds` apart.
 
-use crate::args::{create_dir, output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
@@ -91,6 +91,17 @@ pub struct Summary {
     pub poisson_ratio: f64,
     /// Residual deviatoric stress, MPa.
     pub residual_deviatoric_mpa: f64,
+    /// Axial strain rate, 1/s.
+    pub strain_rate_per_s: f64,
+    /// The run's bookkeeping and model.
+    #[serde(flatten)]
+    pub run: RunRecord,
+}
+
+/// What every lab test's `summary.json` records about its run: size, steps, how it ended,
+/// where, and the whole model.
+#[derive(Serialize)]
+pub struct RunRecord {
     /// Disks.
     pub particles: usize,
     /// Bonds installed.
@@ -99,8 +110,6 @@ pub struct Summary {
     pub steps: u64,
     /// Time step, s.
     pub dt_s: f64,
-    /// Axial strain rate, 1/s.
-    pub strain_rate_per_s: f64,
     /// Why the run stopped.
     pub stop_reason: String,
     /// Whether the run went to its end: false for a run interrupted or stopped as unstable,
@@ -122,6 +131,60 @@ pub struct Summary {
     pub bulk_density_kg_m3: f64,
     /// Every model parameter, in interface units, plus the effects.
     pub model: ModelBlock,
+}
+
+/// How a run went, for [`RunRecord::new`].
+pub struct RunFacts<'a> {
+    /// Disks.
+    pub particles: usize,
+    /// Bonds installed.
+    pub bonds: usize,
+    /// Steps.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Why the run stopped.
+    pub stop_reason: &'a str,
+    /// How the run ended.
+    pub outcome: &'a Result<()>,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+}
+
+impl RunRecord {
+    /// The record of a run of `model` on `spec` in `precision` with `threads` and `seed`.
+    pub fn new(
+        facts: RunFacts,
+        spec: &Specimen,
+        model: &Model,
+        precision: &str,
+        threads: usize,
+        seed: u64,
+    ) -> Self {
+        let (complete, status) = match facts.outcome {
+            Ok(()) => (true, "complete".to_string()),
+            Err(e) => (false, e.to_string()),
+        };
+        RunRecord {
+            particles: facts.particles,
+            bonds: facts.bonds,
+            steps: facts.steps,
+            dt_s: facts.dt,
+            stop_reason: facts.stop_reason.to_string(),
+            complete,
+            status,
+            wall_seconds: facts.wall_seconds,
+            precision: precision.to_string(),
+            threads,
+            seed,
+            porosity: spec.porosity,
+            bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
+            model: ModelBlock {
+                params: *model,
+                effects: Vec::new(),
+            },
+        }
+    }
 }
 
 /// The `model` block: every parameter (MPa, degrees, kg/m3) and the active effects.
@@ -273,23 +336,9 @@ fn drive<R: Real>(
             Test::<R>::resume(spec, &job.model, &job.cfg, job.controls, &world, st)?
         }
     };
-    if fresh {
-        // Only now, with every input checked and the world built, does the folder appear.
-        create_dir(dir)?;
-        if job.packed {
-            atomic::write(&dir.join("specimen.txt"), job.specimen.as_bytes())?;
-        }
-        save(dir, job, &t, started)?;
-    } else {
-        checkpoint::clean_temporaries(dir)?;
-        eprintln!(
-            "resuming {} in {} at step {}",
-            job.name,
-            dir.display(),
-            t.steps()
-        );
-    }
-    crate::interrupt::install();
+    let resumed = (!fresh).then(|| (job.name.as_str(), t.steps()));
+    let packed = job.packed.then_some(job.specimen.as_str());
+    checkpoint::begin(dir, resumed, packed, || save(dir, job, &t, started))?;
     let bar = crate::progress::bar(job.cfg.max_strain, "axial strain");
     let mut failed: Option<CliError> = None;
     let mut events = |e: Event| match e {
@@ -300,37 +349,20 @@ fn drive<R: Real>(
             }
         }
     };
-    let every = job.checkpoint_every;
-    let outcome = loop {
-        if t.done() {
-            break Ok(());
-        }
-        if let Err(e) = t.tick(&mut events) {
-            break Err(e);
-        }
-        if every > 0 && t.steps() % every == 0 {
-            save(dir, job, &t, started)?;
-        }
-        if crate::interrupt::requested() {
-            save(dir, job, &t, started)?;
-            break Err(CliError::Interrupted(format!(
-                "interrupted at step {}: checkpoint written; continue with `dem-cli resume {}`",
-                t.steps(),
-                dir.display()
-            )));
-        }
-    };
+    let outcome = checkpoint::run_loop(
+        &mut t,
+        dir,
+        job.checkpoint_every,
+        |t| t.tick(&mut events),
+        |t| save(dir, job, t, started),
+    )?;
     if let Some(e) = failed {
         return Err(e);
     }
     bar.finish_and_clear();
     let wall = job.elapsed_s + started.elapsed().as_secs_f64();
     let result = t.result();
-    let (complete, status) = match &outcome {
-        Ok(()) => (true, "complete".to_string()),
-        Err(e) => (false, e.to_string()),
-    };
-    let summary = summary(job, spec, &result, wall, complete, status);
+    let summary = summary(job, spec, &result, wall, &outcome);
     write_outputs(
         dir,
         &job.label,
@@ -343,11 +375,7 @@ fn drive<R: Real>(
     if !t.snapshot_times().is_empty() {
         super::figures::series(dir, t.snapshot_times())?;
     }
-    match outcome {
-        // An unstable run would only repeat itself from its checkpoint.
-        Ok(()) | Err(CliError::Unstable(_)) => checkpoint::remove(dir)?,
-        Err(_) => {}
-    }
+    checkpoint::finish(dir, &outcome)?;
     outcome?;
     print_summary(dir, job, &summary)
 }
@@ -357,11 +385,18 @@ fn summary(
     spec: &Specimen,
     result: &TriaxialResult,
     wall_seconds: f64,
-    complete: bool,
-    status: String,
+    outcome: &Result<()>,
 ) -> Summary {
     let s = summarise(&result.curve);
-    let model = job.model;
+    let facts = RunFacts {
+        particles: result.particles,
+        bonds: result.bonds,
+        steps: result.steps,
+        dt: result.dt,
+        stop_reason: result.stop_reason,
+        outcome,
+        wall_seconds,
+    };
     Summary {
         test: job.name.clone(),
         confining_mpa: job.confining_mpa,
@@ -370,24 +405,15 @@ fn summary(
         youngs_modulus_mpa: s.youngs_modulus / 1e6,
         poisson_ratio: s.poisson_ratio,
         residual_deviatoric_mpa: s.residual_q / 1e6,
-        particles: result.particles,
-        bonds: result.bonds,
-        steps: result.steps,
-        dt_s: result.dt,
         strain_rate_per_s: job.cfg.strain_rate,
-        stop_reason: result.stop_reason.to_string(),
-        complete,
-        status,
-        wall_seconds,
-        precision: job.precision.clone(),
-        threads: job.cfg.threads,
-        seed: job.cfg.seed,
-        porosity: spec.porosity,
-        bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
-        model: ModelBlock {
-            params: model,
-            effects: Vec::new(),
-        },
+        run: RunRecord::new(
+            facts,
+            spec,
+            &job.model,
+            &job.precision,
+            job.cfg.threads,
+            job.cfg.seed,
+        ),
     }
 }
 
@@ -403,13 +429,13 @@ fn print_summary(dir: &Path, job: &Job, summary: &Summary) -> Result<()> {
         );
         println!(
             "{} disks, {} bonds, {} steps, {:.1} s on {} thread(s), {}; stopped: {}",
-            summary.particles,
-            summary.bonds,
-            summary.steps,
-            summary.wall_seconds,
-            summary.threads,
-            summary.precision,
-            summary.stop_reason
+            summary.run.particles,
+            summary.run.bonds,
+            summary.run.steps,
+            summary.run.wall_seconds,
+            summary.run.threads,
+            summary.run.precision,
+            summary.run.stop_reason
         );
         println!(
             "wrote {}/{{curve.csv, summary.json, plot.svg}}",

@@ -2,11 +2,13 @@
 //! boundaries) and the measurements they record.
 
 pub mod triaxial;
+pub mod twhc;
 
 use crate::error::{CliError, Result};
 use crate::genesis::BOND_GAP;
 use crate::model::Model;
 use crate::specimen::Specimen;
+use dem_core::measure;
 use dem_core::prelude::*;
 
 /// The world every lab test runs: the bonded-particle law over heap storage.
@@ -145,4 +147,103 @@ pub fn set_time_step_with<R: Real>(w: &mut LabWorld<R>, model: &Model, safety: f
     let crit = crit.map_or(bound, |c| c.f64().min(bound));
     w.config.dt = R::of(safety * crit);
     Ok(())
+}
+
+/// Steps between two stability checks (also made before every curve point). A diverging
+/// explicit integration grows by a factor per step, so a few hundred steps separate its first
+/// visible growth from overflow; a check costs about a third of a step.
+pub const CHECK_EVERY: u64 = 256;
+/// Energy held by the assembly may exceed the energy put in (initial plus the work of the
+/// walls and applied loads) by this factor before the run counts as blown up. Physically it
+/// never exceeds it (damping, friction and breaking bonds only dissipate); the margin covers
+/// the first-order bookkeeping of the work.
+pub const ENERGY_BLOWUP: f64 = 2.0;
+
+/// The stability check every lab driver runs: finite state, every disk in front of every
+/// wall (a disk behind one has passed through it; `wall_names` names them), no more energy
+/// held than `energy0 + work` put in (J), and a time step `dt` (s) within the stability limit
+/// of the current contacts. `None` when the state is sound, else what is wrong.
+pub fn instability<R: Real>(
+    w: &mut LabWorld<R>,
+    dt: f64,
+    energy0: f64,
+    work: f64,
+    wall_names: &[&str],
+) -> Option<String> {
+    for (i, d) in w.disks().iter().enumerate() {
+        let (x, y) = d.position_f64();
+        let v = (d.vel.x().f64(), d.vel.y().f64());
+        if !(x.is_finite() && y.is_finite() && v.0.is_finite() && v.1.is_finite()) {
+            return Some(format!("disk {i} has a non-finite position or velocity"));
+        }
+        for (k, wall) in w.walls().iter().enumerate() {
+            let (_, side) = wall.offset(d.pos, d.pos_lo);
+            if side.f64() < -d.radius.f64() {
+                let name = wall_names.get(k).copied().unwrap_or("wall");
+                return Some(format!(
+                    "disk {i} escaped the specimen: it passed through the {name}"
+                ));
+            }
+        }
+    }
+    let e = measure::energy(w);
+    let budget = energy0 + work.max(0.0);
+    if !e.total().is_finite() || e.total() > ENERGY_BLOWUP * budget + 1e-9 {
+        return Some(format!(
+            "energy blow-up: the assembly holds {:.3e} J ({:.3e} J kinetic) but only {budget:.3e} J was put in",
+            e.total(),
+            e.kinetic
+        ));
+    }
+    // Central differences are stable for dt < 2 sqrt(m/k) on the stiffest disk: beyond it
+    // a run can also vibrate without overflowing, breaking bonds that a quasi-static test
+    // would keep, so the limit is checked, on the contacts as they are now.
+    if let Ok(Some(crit)) = w.critical_dt() {
+        let limit = 2.0 * crit.f64();
+        if dt > limit {
+            return Some(format!(
+                "the time step exceeds the stability limit 2 sqrt(m/k) = {limit:.3e} s of the stiffest disk's current contacts"
+            ));
+        }
+    }
+    None
+}
+
+/// The message of an unstable run: the step and phase, what was seen, the likely cause and
+/// the fix (`rate_flag` names the loading-rate flag of the test), and where the valid outputs
+/// end (`ends`).
+pub fn unstable_message(
+    step: u64,
+    phase: &str,
+    what: &str,
+    dt: f64,
+    dt_safety: f64,
+    rate_flag: &str,
+    ends: &str,
+) -> String {
+    let s = dt_safety;
+    let (cause, fix) = if s > 1.0 {
+        (
+            format!(
+                "the time step ({dt:.3e} s) is {s} x the critical one (--dt-safety {s} > 1), where explicit integration diverges"
+            ),
+            format!(
+                "run with --dt-safety {} (the default) or lower",
+                dem_core::integrate::DEFAULT_SAFETY
+            ),
+        )
+    } else {
+        (
+            format!(
+                "a time step ({dt:.3e} s) too large for the stiffness, e.g. stiffness or density settings far from the calibrated ones, or a loading rate far too high"
+            ),
+            format!(
+                "lower --dt-safety (now {s}; try {}), lower {rate_flag}, or check the --set/--model values",
+                s / 2.0
+            ),
+        )
+    };
+    format!(
+        "the run became unstable at step {step} ({phase}): {what}. Likely cause: {cause}. Fix: {fix}. {ends}"
+    )
 }

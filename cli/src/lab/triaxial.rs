@@ -19,6 +19,7 @@
 //! non-finite values, disks that passed through a wall, and energy made from nothing.
 
 use super::{add_box_walls, build_world, set_time_step_with, LabWorld, CONTACTS_PER_DISK};
+pub use super::{CHECK_EVERY, ENERGY_BLOWUP};
 use crate::error::{CliError, Result};
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};
@@ -330,7 +331,8 @@ fn stresses<R: Real>(w: &LabWorld<R>) -> (f64, f64, f64, f64) {
     (s1, s3, width, height)
 }
 
-fn snapshot<R: Real>(w: &LabWorld<R>, axial_strain: f64) -> Snapshot {
+/// The particles and bonds of `w` now, for VTK snapshots and damage pictures.
+pub fn snapshot<R: Real>(w: &LabWorld<R>, axial_strain: f64) -> Snapshot {
     let disks = w
         .disks()
         .iter()
@@ -363,20 +365,10 @@ fn snapshot<R: Real>(w: &LabWorld<R>, axial_strain: f64) -> Snapshot {
     }
 }
 
-/// Steps between two stability checks (also made before every curve point). A diverging
-/// explicit integration grows by a factor per step, so a few hundred steps separate its first
-/// visible growth from overflow; a check costs about a third of a step.
-pub const CHECK_EVERY: u64 = 256;
 /// Most steps of consolidation before loading starts regardless.
 const MAX_CONSOLIDATION: u32 = 200_000;
 /// Consecutive steps within 1 % of the target that end consolidation.
 const SETTLED_STEPS: u32 = 200;
-/// Energy held by the assembly may exceed the energy put in (initial plus the walls' work) by
-/// this factor before the run counts as blown up. Physically it never exceeds it (damping,
-/// friction and breaking bonds only dissipate); the margin covers the first-order bookkeeping
-/// of the walls' work.
-pub const ENERGY_BLOWUP: f64 = 2.0;
-
 /// Run controls that are not part of the physical test.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Controls {
@@ -620,6 +612,11 @@ impl<R: Real> Test<R> {
         self.w.steps()
     }
 
+    /// The last curve point recorded.
+    pub fn last_point(&self) -> Option<&CurvePoint> {
+        self.st.curve.last()
+    }
+
     /// Whether the run has ended (a stop rule, or an instability).
     pub fn done(&self) -> bool {
         matches!(self.st.phase, Phase::Done(_) | Phase::Unstable(_))
@@ -836,52 +833,8 @@ impl<R: Real> Test<R> {
 
     /// What is wrong with the state now, if anything (see [`Test::check`]).
     fn instability(&mut self) -> Option<String> {
-        if let Some(m) = self.bad_state() {
-            return Some(m);
-        }
-        // Central differences are stable for dt < 2 sqrt(m/k) on the stiffest disk: beyond it
-        // a run can also vibrate without overflowing, breaking bonds that a quasi-static test
-        // would keep, so the limit is checked, on the contacts as they are now.
-        if let Ok(Some(crit)) = self.w.critical_dt() {
-            let limit = 2.0 * crit.f64();
-            if self.dt > limit {
-                return Some(format!(
-                    "the time step exceeds the stability limit 2 sqrt(m/k) = {limit:.3e} s of the stiffest disk's current contacts"
-                ));
-            }
-        }
-        None
-    }
-
-    /// Non-finite values, escaped disks, energy from nothing.
-    fn bad_state(&self) -> Option<String> {
-        let w = &self.w;
-        for (i, d) in w.disks().iter().enumerate() {
-            let (x, y) = d.position_f64();
-            let v = (d.vel.x().f64(), d.vel.y().f64());
-            if !(x.is_finite() && y.is_finite() && v.0.is_finite() && v.1.is_finite()) {
-                return Some(format!("disk {i} has a non-finite position or velocity"));
-            }
-            for (k, wall) in w.walls().iter().enumerate() {
-                let (_, side) = wall.offset(d.pos, d.pos_lo);
-                if side.f64() < -d.radius.f64() {
-                    let name = ["bottom platen", "right wall", "top platen", "left wall"][k];
-                    return Some(format!(
-                        "disk {i} escaped the specimen: it passed through the {name}"
-                    ));
-                }
-            }
-        }
-        let e = measure::energy(w);
-        let budget = self.st.energy0 + self.st.work.max(0.0);
-        if !e.total().is_finite() || e.total() > ENERGY_BLOWUP * budget + 1e-9 {
-            return Some(format!(
-                "energy blow-up: the assembly holds {:.3e} J ({:.3e} J kinetic) but only {budget:.3e} J was put in",
-                e.total(),
-                e.kinetic
-            ));
-        }
-        None
+        let names = ["bottom platen", "right wall", "top platen", "left wall"];
+        super::instability(&mut self.w, self.dt, self.st.energy0, self.st.work, &names)
     }
 
     /// Marks the run unstable and builds the error: the step, what was seen, the likely cause
@@ -891,30 +844,6 @@ impl<R: Real> Test<R> {
         let phase = match self.st.phase {
             Phase::Consolidating { .. } => "consolidation",
             _ => "loading",
-        };
-        let s = self.controls.dt_safety;
-        let (cause, fix) = if s > 1.0 {
-            (
-                format!(
-                    "the time step ({:.3e} s) is {s} x the critical one (--dt-safety {s} > 1), where explicit integration diverges",
-                    self.dt
-                ),
-                format!(
-                    "run with --dt-safety {} (the default) or lower",
-                    dem_core::integrate::DEFAULT_SAFETY
-                ),
-            )
-        } else {
-            (
-                format!(
-                    "a time step ({:.3e} s) too large for the stiffness, e.g. stiffness or density settings far from the calibrated ones, or a loading rate far too high",
-                    self.dt
-                ),
-                format!(
-                    "lower --dt-safety (now {s}; try {}), lower --strain-rate, or check the --set/--model values",
-                    s / 2.0
-                ),
-            )
         };
         let ends = match self.st.curve.last() {
             Some(p) => format!(
@@ -928,8 +857,14 @@ impl<R: Real> Test<R> {
                 self.st.checked_step
             ),
         };
-        let msg = format!(
-            "the run became unstable at step {step} ({phase}): {what}. Likely cause: {cause}. Fix: {fix}. {ends}"
+        let msg = super::unstable_message(
+            step,
+            phase,
+            &what,
+            self.dt,
+            self.controls.dt_safety,
+            "--strain-rate",
+            &ends,
         );
         self.st.phase = Phase::Unstable(msg.clone());
         CliError::Unstable(msg)
@@ -957,6 +892,15 @@ impl<R: Real> Test<R> {
     /// Simulated times of the snapshots taken so far (for the `.pvd` series).
     pub fn snapshot_times(&self) -> &[f64] {
         &self.st.snapshot_times
+    }
+}
+
+impl<R: Real> crate::checkpoint::Resumable for Test<R> {
+    fn done(&self) -> bool {
+        Test::done(self)
+    }
+    fn steps(&self) -> u64 {
+        Test::steps(self)
     }
 }
 
