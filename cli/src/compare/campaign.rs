@@ -335,9 +335,9 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
     let c_kind = cols
         .get("kind")
         .ok_or_else(|| header_missing("kind", base_what))?;
-    let c_conf = cols
-        .get("confining_mpa")
-        .ok_or_else(|| header_missing("confining_mpa", base_what))?;
+    // A TWHC curve has no confining stress of its own (`dem-cli twhc` writes none): its rows
+    // may leave the column out, and then count as 0 MPa.
+    let c_conf = cols.get("confining_mpa");
     let scalar = cols.get("property").is_some() || cols.get("value").is_some();
     let (c_prop, c_value) = if scalar {
         let w = "a scalar table needs test,kind,confining_mpa,property,value";
@@ -381,10 +381,19 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
                 format!("unknown kind {kind_text:?}: accepted triaxial, uniaxial, twhc"),
             )
         })?;
-        let confining = cells.number(c_conf, (0.0, 1000.0), "MPa in [0, 1000]")? * 1e6;
+        let confining = match c_conf {
+            Some(c) => cells.number(c, (0.0, 1000.0), "MPa in [0, 1000]")? * 1e6,
+            None if kind == Kind::Twhc => 0.0,
+            None => {
+                return Err(header_missing(
+                    "confining_mpa",
+                    &format!("rows of kind {} need it", kind.name()),
+                ))
+            }
+        };
         if kind == Kind::Uniaxial && confining != 0.0 {
             return Err(cells.err(
-                c_conf,
+                c_conf.unwrap_or(c_kind),
                 "a uniaxial test has 0 MPa confining (use kind triaxial)".into(),
             ));
         }
@@ -457,7 +466,7 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
         }
         if confining != first_conf {
             return Err(cells.err(
-                c_conf,
+                c_conf.unwrap_or(c_kind),
                 format!(
                     "test {name:?} changes confining stress from {} MPa (line {})",
                     first_conf / 1e6,
@@ -650,5 +659,28 @@ mod tests {
         let m = read(&text).unwrap();
         let Measured::Twhc(t) = &m[0] else { panic!() };
         assert_eq!(t.convergence.len(), 5);
+    }
+
+    #[test]
+    fn a_twhc_curve_csv_reads_as_a_campaign_without_confining_mpa() {
+        let curve: Vec<crate::lab::twhc::TwhcPoint> = (0..6)
+            .map(|k| crate::lab::twhc::TwhcPoint {
+                time: k as f64 * 1e-2,
+                pressure: k as f64 * 1e6,
+                convergence: k as f64 * 3e-5,
+                directions: [k as f64 * 3e-5; 4],
+                broken_tension: k,
+                broken_shear: 0,
+            })
+            .collect();
+        let m = read(&crate::output::csv::twhc_curve("twhc", &curve)).unwrap();
+        let Measured::Twhc(t) = &m[0] else { panic!() };
+        assert_eq!((t.name.as_str(), t.confining), ("twhc", 0.0));
+        assert_eq!(t.pressure.len(), 6);
+        assert!((t.pressure[5] - 5e6).abs() < 1e-6);
+        assert!((t.convergence[5] - 1.5e-4).abs() < 1e-12);
+        // Compression rows still need the column.
+        let e = read("test,kind,axial_strain,deviatoric_mpa\nt,triaxial,0,0\n").unwrap_err();
+        assert!(e.to_string().contains("confining_mpa"), "{e}");
     }
 }
