@@ -334,6 +334,72 @@ fn same_command_and_seed_give_the_same_bytes_on_1_2_and_4_threads() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// A TWHC run on the coarse specimen's annulus (about 250 disks): the ramp past failure, so
+/// the break record and the onset are part of what must come back the same; checkpointing
+/// often. With `plate`, the plate with a hole instead, briefly.
+fn twhc_args(out: &Path, threads: &str, plate: bool) -> Vec<String> {
+    let mut a: Vec<String> = if plate {
+        vec!["twhc", "--geometry", "plate", "--max-strain", "0.004"]
+    } else {
+        vec!["twhc", "--pressure-rate", "50", "--pressure-max", "9"]
+    }
+    .into_iter()
+    .map(String::from)
+    .collect();
+    for x in [
+        "--checkpoint-every",
+        "5000",
+        "--threads",
+        threads,
+        "--specimen",
+    ] {
+        a.push(x.into());
+    }
+    a.push(specimen().display().to_string());
+    a.push("--out".into());
+    a.push(out.display().to_string());
+    a
+}
+
+#[test]
+fn a_twhc_run_killed_with_sigkill_resumes_to_the_same_bytes() {
+    let d = scratch("twhc-sigkill");
+    let (whole, killed) = (d.join("whole"), d.join("killed"));
+    run_to_end(&twhc_args(&whole, "1", false));
+    let mut child = bin()
+        .args(twhc_args(&killed, "1", false))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for_checkpoints(&mut child, &killed, 3);
+    std::thread::sleep(Duration::from_millis(40));
+    child.kill().unwrap(); // SIGKILL
+    assert!(!child.wait().unwrap().success());
+    assert!(!killed.join("summary.json").exists());
+    let out = bin().arg("resume").arg(&killed).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("resuming twhc"));
+    assert_same_run(&whole, &killed, &["wall_seconds"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_twhc_run_gives_the_same_bytes_on_1_and_2_threads() {
+    let d = scratch("twhc-threads");
+    for plate in [false, true] {
+        let (one, two) = (d.join(format!("t1-{plate}")), d.join(format!("t2-{plate}")));
+        run_to_end(&twhc_args(&one, "1", plate));
+        run_to_end(&twhc_args(&two, "2", plate));
+        assert_same_run(&one, &two, &["wall_seconds", "threads"]);
+    }
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 fn refused(args: &[&str], mentions: &[&str]) {
     let o = bin().args(args).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);

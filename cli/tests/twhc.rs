@@ -123,9 +123,12 @@ fn elastic_convergence_matches_lame_in_plane_stress_within_15_percent() {
         &t.display().to_string(),
     ]);
     let s = summary(&t);
+    // The elastic range as docs/twhc.md defines it (fewer than 0.5 % of the bonds broken),
+    // without its first tenth, where the disks' inertia still lags the starting ramp.
+    let bonds = num(&s, "bonds");
     let pts: Vec<(f64, f64)> = curve(&t)
         .into_iter()
-        .filter(|p| p.2 == 0 && p.0 > 0.0)
+        .filter(|p| (p.2 as f64) < 0.005 * bonds && p.0 >= 0.3)
         .map(|p| (p.0, p.1))
         .collect();
     assert!(pts.len() >= 20, "only {} unbroken points", pts.len());

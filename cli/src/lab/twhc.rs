@@ -197,6 +197,44 @@ pub fn membrane_forces(points: &[(f64, f64)], p: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Indices of the convex hull of `pts`, counter-clockwise (Andrew's monotone chain); points
+/// on a hull edge are left out.
+pub fn convex_hull(pts: &[(f64, f64)]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..pts.len()).collect();
+    idx.sort_by(|&a, &b| {
+        pts[a]
+            .0
+            .total_cmp(&pts[b].0)
+            .then(pts[a].1.total_cmp(&pts[b].1))
+    });
+    if idx.len() < 3 {
+        return idx;
+    }
+    let cross = |o: usize, a: usize, b: usize| {
+        (pts[a].0 - pts[o].0) * (pts[b].1 - pts[o].1)
+            - (pts[a].1 - pts[o].1) * (pts[b].0 - pts[o].0)
+    };
+    let mut hull: Vec<usize> = Vec::with_capacity(2 * idx.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let order: Vec<usize> = if pass == 0 {
+            idx.clone()
+        } else {
+            idx.iter().rev().copied().collect()
+        };
+        for &k in &order {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], k) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(k);
+        }
+        hull.pop();
+    }
+    hull
+}
+
 /// The disk of each of `sectors` equal angular sectors about `centre` that maximises
 /// `score(radial distance, radius)`, in angular order, each disk once.
 fn sector_extremes(
@@ -256,29 +294,40 @@ impl Membrane {
         }
     }
 
-    /// Mean distance of the chain's disk centres from `centre`, m: the radius the pressure
-    /// acts at.
+    /// Mean distance from `centre` of the centres of the disks the membrane loads (the hull
+    /// of the chain), m: the radius the pressure acts at.
     pub fn radius<R: Real>(&self, w: &LabWorld<R>, centre: (f64, f64)) -> f64 {
         let d = w.disks();
-        self.chain
+        let points: Vec<(f64, f64)> = self
+            .chain
             .iter()
-            .map(|&i| {
-                let (x, y) = d[i as usize].position_f64();
-                (x - centre.0).hypot(y - centre.1)
-            })
+            .map(|&i| d[i as usize].position_f64())
+            .collect();
+        let hull = convex_hull(&points);
+        hull.iter()
+            .map(|&k| (points[k].0 - centre.0).hypot(points[k].1 - centre.1))
             .sum::<f64>()
-            / self.chain.len().max(1) as f64
+            / hull.len().max(1) as f64
     }
 
-    /// Puts the forces of pressure `p` (Pa) on the chain as it is now.
+    /// Puts the forces of pressure `p` (Pa) on the chain as it is now. The membrane is a
+    /// jacket stretched over the specimen: it lies on the convex hull of the chain and bridges
+    /// the dents between, so a disk pushed in through a crack leaves the hull and is no longer
+    /// loaded (following the chain into every dent would shove such a disk along the chain,
+    /// out of the specimen).
     pub fn apply<R: Real, L: ContactLaw<R>>(&self, w: &mut World<R, L, Heap>, p: f64) {
         let points: Vec<(f64, f64)> = self
             .chain
             .iter()
             .map(|&i| w.disks()[i as usize].position_f64())
             .collect();
-        for (&i, f) in self.chain.iter().zip(membrane_forces(&points, p)) {
-            w.set_applied(i as usize, point::<R>(f.0, f.1));
+        let hull = convex_hull(&points);
+        let on_hull: Vec<(f64, f64)> = hull.iter().map(|&k| points[k]).collect();
+        for &i in &self.chain {
+            w.set_applied(i as usize, V2::<R>::ZERO);
+        }
+        for (&k, f) in hull.iter().zip(membrane_forces(&on_hull, p)) {
+            w.set_applied(self.chain[k] as usize, point::<R>(f.0, f.1));
         }
     }
 
@@ -1235,6 +1284,13 @@ mod tests {
         let total: f64 = f.iter().map(|g| g.0.hypot(g.1)).sum();
         assert!((total / (p * 2.0 * PI * 0.03) - 1.0).abs() < 1e-4);
         assert!(f[0].0 < 0.0 && f[0].1.abs() < 1e-9 * total);
+    }
+
+    #[test]
+    fn the_membrane_bridges_a_dent() {
+        // A square with one point pushed in on its right side: the hull leaves it out.
+        let pts = [(0.0, 0.0), (1.0, 0.0), (0.7, 0.5), (1.0, 1.0), (0.0, 1.0)];
+        assert_eq!(convex_hull(&pts), vec![0, 1, 3, 4]);
     }
 
     fn pt(p: f64, c: f64, broken: usize) -> TwhcPoint {
