@@ -216,13 +216,23 @@ fn refused(args: &[&str], mentions: &[&str]) {
     assert!(!d.join("result").exists(), "{args:?}: output folder left");
 }
 
+// One test per row of docs/bad-input.md's `twhc` table; the names start with the row's id.
+
 #[test]
-fn bad_input_is_refused_with_exit_2_before_any_output() {
+fn t01_borehole_not_smaller_than_the_specimen() {
     refused(
         &["--borehole", "70"],
         &["--borehole (mm)", "70", "below --outer"],
     );
     refused(&["--borehole", "63.5"], &["--borehole (mm)", "63.5"]);
+    refused(
+        &["--geometry", "plate", "--borehole", "64"],
+        &["--borehole (mm)", "64"],
+    );
+}
+
+#[test]
+fn t02_negative_or_non_finite_pressure_rate_hold() {
     refused(&["--pressure-max", "-5"], &["--pressure-max (MPa)", "-5"]);
     refused(
         &["--pressure-rate", "-1"],
@@ -233,12 +243,39 @@ fn bad_input_is_refused_with_exit_2_before_any_output() {
         &["--pressure-rate (MPa/s)", "NaN"],
     );
     refused(&["--hold", "-2"], &["--hold (MPa)", "-2"]);
-    refused(&["--hold", "80"], &["--hold (MPa)", "80", "--pressure-max"]);
     refused(&["--hold-time", "0"], &["--hold-time (s)", "0"]);
+    refused(
+        &["--geometry", "plate", "--confining", "-1"],
+        &["--confining (MPa)", "-1"],
+    );
+}
+
+#[test]
+fn t03_hold_above_the_maximum_or_too_few_points() {
+    refused(&["--hold", "80"], &["--hold (MPa)", "80", "--pressure-max"]);
     refused(
         &["--output-every", "20"],
         &["--output-every (MPa)", "at least 10 points"],
     );
+}
+
+#[test]
+fn t04_a_hole_smaller_than_4_mean_disk_diameters() {
+    // At rmin 1 mm and rratio 1.66 the mean disk diameter is 2.66 mm: 10.64 mm at least.
+    refused(
+        &["--borehole", "8", "--rmin", "1"],
+        &["--borehole (mm)", "8", "4 mean disk diameters", "10.640"],
+    );
+    // A specimen file too coarse for its hole: refused after reading it, still before output.
+    let block = square_block().display().to_string();
+    refused(
+        &["--specimen", &block, "--borehole", "8"],
+        &["--borehole (mm)", "8", "4 mean disk diameters"],
+    );
+}
+
+#[test]
+fn t05_flags_of_the_other_geometry() {
     refused(&["--confining", "2"], &["--confining", "--geometry plate"]);
     refused(
         &["--strain-rate", "0.1"],
@@ -248,25 +285,5 @@ fn bad_input_is_refused_with_exit_2_before_any_output() {
         &["--geometry", "plate", "--hold", "5"],
         &["--hold", "annulus"],
     );
-    refused(
-        &["--geometry", "plate", "--confining", "-1"],
-        &["--confining (MPa)", "-1"],
-    );
-    refused(
-        &["--geometry", "plate", "--borehole", "64"],
-        &["--borehole (mm)", "64"],
-    );
-    // A hole of fewer than 4 mean disk diameters has no wall to watch: at rmin 1 mm and
-    // rratio 1.66 that is 10.64 mm.
-    refused(
-        &["--borehole", "8", "--rmin", "1"],
-        &["--borehole (mm)", "8", "4 mean disk diameters", "10.640"],
-    );
     refused(&["--geometry", "disk"], &["disk"]);
-    // A specimen file too coarse for its hole: refused after reading it, still before output.
-    let block = square_block().display().to_string();
-    refused(
-        &["--specimen", &block, "--borehole", "8"],
-        &["--borehole (mm)", "8", "4 mean disk diameters"],
-    );
 }

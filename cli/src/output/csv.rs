@@ -35,8 +35,9 @@ pub fn triaxial_curve(test: &str, kind: &str, confining_mpa: f64, curve: &[Curve
     s
 }
 
-/// Header of a TWHC curve (convergence: reduction of the borehole's diameter, mm).
-pub const TWHC_HEADER: &str = "test,kind,pressure_mpa,convergence_mm,convergence_0_mm,convergence_45_mm,convergence_90_mm,convergence_135_mm,broken_tension,broken_shear";
+/// Header of a TWHC curve (convergence: reduction of the borehole's diameter, mm; the
+/// simulated time last, for the convergence during a hold).
+pub const TWHC_HEADER: &str = "test,kind,pressure_mpa,convergence_mm,convergence_0_mm,convergence_45_mm,convergence_90_mm,convergence_135_mm,broken_tension,broken_shear,time_s";
 
 /// The CSV text of a TWHC curve (`kind` = `twhc`).
 pub fn twhc_curve(test: &str, curve: &[TwhcPoint]) -> String {
@@ -47,7 +48,7 @@ pub fn twhc_curve(test: &str, curve: &[TwhcPoint]) -> String {
         let d = p.directions;
         let _ = writeln!(
             s,
-            "{test},twhc,{},{},{},{},{},{},{},{}",
+            "{test},twhc,{},{},{},{},{},{},{},{},{}",
             p.pressure / 1e6,
             p.convergence * 1e3,
             d[0] * 1e3,
@@ -55,7 +56,8 @@ pub fn twhc_curve(test: &str, curve: &[TwhcPoint]) -> String {
             d[2] * 1e3,
             d[3] * 1e3,
             p.broken_tension,
-            p.broken_shear
+            p.broken_shear,
+            p.time
         );
     }
     s
