@@ -269,7 +269,7 @@ pub fn run_loop<T: Resumable>(
         if let Err(e) = tick(t) {
             return Ok(Err(e));
         }
-        if every > 0 && t.steps() % every == 0 {
+        if every > 0 && t.steps().is_multiple_of(every) {
             save(t)?;
         }
         if crate::interrupt::requested() {

@@ -651,7 +651,7 @@ impl<R: Real> Test<R> {
             // `force` is what the disks do to the wall; the wall does the opposite to them.
             self.st.work -= (f.x().f64() * v.x().f64() + f.y().f64() * v.y().f64()) * self.dt;
         }
-        if self.w.steps() % CHECK_EVERY == 0 {
+        if self.w.steps().is_multiple_of(CHECK_EVERY) {
             self.check()?;
         }
         Ok(())

@@ -350,11 +350,12 @@ pub const DIRECTIONS_DEG: [f64; 4] = [0.0, 45.0, 90.0, 135.0];
 
 /// The virtual convergence measuring device: the disks lining the hole (the innermost of each
 /// sector one mean disk diameter long), read about their own centroid so that a rigid motion
-/// of the specimen reads zero.
+/// of the specimen reads zero. A lining disk that has lost every bond is debris falling into
+/// the hole, no longer its wall: it leaves the reading (the wall it left is read by the rest).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Gauge {
-    /// `(disk, initial angle rad, initial distance from the centroid m)`.
-    members: Vec<(u32, f64, f64)>,
+    /// `(disk, initial x m, initial y m, initial angle about the centre rad)`.
+    members: Vec<(u32, f64, f64, f64)>,
     /// Initial centroid of the lining, m.
     pub centre: (f64, f64),
     /// Hole radius: mean distance of the lining's inner edges from the centroid, m.
@@ -363,19 +364,20 @@ pub struct Gauge {
     pub lining_radius: f64,
 }
 
-fn centroid<R: Real>(w: &LabWorld<R>, members: &[(u32, f64, f64)]) -> (f64, f64) {
-    let d = w.disks();
-    let n = members.len().max(1) as f64;
-    let (sx, sy) = members.iter().fold((0.0, 0.0), |(x, y), m| {
-        let (px, py) = d[m.0 as usize].position_f64();
-        (x + px, y + py)
-    });
-    (sx / n, sy / n)
-}
-
 fn angle_gap(a: f64, b: f64) -> f64 {
     let d = (a - b).rem_euclid(2.0 * PI);
     d.min(2.0 * PI - d)
+}
+
+fn mean_point(pts: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
+    let (mut n, mut sx, mut sy) = (0.0, 0.0, 0.0);
+    for (x, y) in pts {
+        n += 1.0;
+        sx += x;
+        sy += y;
+    }
+    let n = f64::max(n, 1.0);
+    (sx / n, sy / n)
 }
 
 impl Gauge {
@@ -384,21 +386,23 @@ impl Gauge {
         let disks = disk_list(w);
         let sectors = ((2.0 * PI * a / mean_disk_diameter(w)).floor() as usize).max(8);
         let lining = sector_extremes(&disks, centre, sectors, |rho, r| -(rho - r));
+        let c = mean_point(lining.iter().map(|&i| {
+            let d = disks[i as usize];
+            (d.0, d.1)
+        }));
+        let n = lining.len().max(1) as f64;
         let mut g = Gauge {
-            members: lining.iter().map(|&i| (i, 0.0, 0.0)).collect(),
-            centre,
+            members: Vec::with_capacity(lining.len()),
+            centre: c,
             hole_radius: 0.0,
             lining_radius: 0.0,
         };
-        g.centre = centroid(w, &g.members);
-        let n = g.members.len().max(1) as f64;
-        for m in g.members.iter_mut() {
-            let (x, y, r) = disks[m.0 as usize];
-            let (dx, dy) = (x - g.centre.0, y - g.centre.1);
-            m.1 = dy.atan2(dx);
-            m.2 = dx.hypot(dy);
-            g.hole_radius += (m.2 - r) / n;
-            g.lining_radius += m.2 / n;
+        for &i in &lining {
+            let (x, y, r) = disks[i as usize];
+            let (dx, dy) = (x - c.0, y - c.1);
+            g.members.push((i, x, y, dy.atan2(dx)));
+            g.hole_radius += (dx.hypot(dy) - r) / n;
+            g.lining_radius += dx.hypot(dy) / n;
         }
         g
     }
@@ -414,47 +418,58 @@ impl Gauge {
     }
 
     /// Mean convergence and the convergence along each of [`DIRECTIONS_DEG`], m (reduction of
-    /// the diameter, closing positive). A direction reads the members within 22.5 degrees of
-    /// it and of its opposite (the nearest member where a window is empty).
+    /// the diameter, closing positive), from the lining disks still bonded to the specimen,
+    /// each read as the change of its distance from their centroid (now, and initially for
+    /// the same disks). A direction reads the disks within 22.5 degrees of it and of its
+    /// opposite (the nearest one where a window is empty).
     pub fn read<R: Real>(&self, w: &LabWorld<R>) -> (f64, [f64; 4]) {
-        let c = centroid(w, &self.members);
-        let d = w.disks();
-        let now: Vec<f64> = self
+        let mut bonded = vec![false; w.disks().len()];
+        for c in w.contacts() {
+            if c.hist.bond.status == BondStatus::Intact {
+                bonded[c.i as usize] = true;
+                bonded[c.j as usize] = true;
+            }
+        }
+        let mut live: Vec<&(u32, f64, f64, f64)> = self
             .members
+            .iter()
+            .filter(|m| bonded[m.0 as usize])
+            .collect();
+        if live.is_empty() {
+            live = self.members.iter().collect();
+        }
+        let d = w.disks();
+        let c0 = mean_point(live.iter().map(|m| (m.1, m.2)));
+        let c = mean_point(live.iter().map(|m| d[m.0 as usize].position_f64()));
+        // (initial angle, closing of the distance from the centroid) per live disk.
+        let closing: Vec<(f64, f64)> = live
             .iter()
             .map(|m| {
                 let (x, y) = d[m.0 as usize].position_f64();
-                (x - c.0).hypot(y - c.1)
+                let r0 = (m.1 - c0.0).hypot(m.2 - c0.1);
+                (m.3, r0 - (x - c.0).hypot(y - c.1))
             })
             .collect();
-        let n = self.members.len().max(1) as f64;
-        let mean = 2.0
-            * self
-                .members
-                .iter()
-                .zip(&now)
-                .map(|(m, r)| m.2 - r)
-                .sum::<f64>()
-            / n;
+        let n = closing.len().max(1) as f64;
+        let mean = 2.0 * closing.iter().map(|k| k.1).sum::<f64>() / n;
         let mut dirs = [0.0; 4];
         for (k, deg) in DIRECTIONS_DEG.iter().enumerate() {
             let theta = deg.to_radians();
             let mut diameter_change = 0.0;
             for side in [theta, theta + PI] {
                 let (mut s, mut cnt) = (0.0, 0usize);
-                for (m, r) in self.members.iter().zip(&now) {
-                    if angle_gap(m.1, side) <= PI / 8.0 {
-                        s += m.2 - r;
+                for &(t, dr) in &closing {
+                    if angle_gap(t, side) <= PI / 8.0 {
+                        s += dr;
                         cnt += 1;
                     }
                 }
                 if cnt == 0 {
-                    let nearest =
-                        self.members.iter().zip(&now).min_by(|a, b| {
-                            angle_gap(a.0 .1, side).total_cmp(&angle_gap(b.0 .1, side))
-                        });
-                    if let Some((m, r)) = nearest {
-                        s = m.2 - r;
+                    let nearest = closing
+                        .iter()
+                        .min_by(|a, b| angle_gap(a.0, side).total_cmp(&angle_gap(b.0, side)));
+                    if let Some(&(_, dr)) = nearest {
+                        s = dr;
                         cnt = 1;
                     }
                 }
@@ -1004,10 +1019,10 @@ impl<R: Real> Annulus<R> {
             .sum::<f64>()
             * self.dt;
         let steps = self.w.steps();
-        if steps % BREAK_SCAN == 0 {
+        if steps.is_multiple_of(BREAK_SCAN) {
             self.st.observer.scan(&self.w, p);
         }
-        if steps % CHECK_EVERY == 0 {
+        if steps.is_multiple_of(CHECK_EVERY) {
             self.check()?;
         }
         self.st.since = (self.st.since + 1) % self.steps_per_point;
@@ -1215,7 +1230,7 @@ impl<R: Real> Plate<R> {
         if recorded {
             let p = self.observer.record(self.t.world(), s1);
             point(s1, p.convergence);
-        } else if self.t.steps() % BREAK_SCAN == 0 {
+        } else if self.t.steps().is_multiple_of(BREAK_SCAN) {
             self.observer.scan(self.t.world(), s1);
         }
         Ok(())
