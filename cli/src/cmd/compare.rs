@@ -1,14 +1,9 @@
 //! `dem-cli compare`: runs the model through every measured test and reports where it fails.
 
-use crate::args::{create_dir, output_dir, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{output_dir, ModelArgs, RunArgs, SpecimenArgs};
 use crate::cmd::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
-use crate::compare::campaign::{self, Measured, Property};
-use crate::compare::{compare_curve, model_max_strain, report, run_test, RunSettings};
+use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
-use crate::lab::triaxial::{summarise, TriaxialResult};
-use crate::output::atomic;
-use rayon::prelude::*;
-use std::collections::HashSet;
 use std::path::PathBuf;
 
 /// Flags of `dem-cli compare`.
@@ -70,54 +65,13 @@ pub fn check_rates(strain_rate: f64, output_every: f64, max_strain: f64) -> Resu
     Ok(())
 }
 
-/// What one test's model run gave.
-enum Outcome {
-    Curve(TriaxialResult),
-    Scalar(Option<TriaxialResult>),
-}
-
 /// Runs the comparison.
 pub fn run(a: &CompareArgs) -> Result<()> {
     check_rates(a.strain_rate, a.output_every, a.max_strain)?;
     a.run.validate()?;
     let model = a.model.resolve()?;
     // Every file is read and checked before anything runs or any folder is made.
-    let mut measured: Vec<Measured> = Vec::new();
-    let mut names = HashSet::new();
-    for f in &a.measured {
-        for m in campaign::read(f)? {
-            if !names.insert(m.name().to_string()) {
-                return Err(CliError::Input(format!(
-                    "{}:{}: column 1 (test): test {:?} appears in two files; test names must be unique",
-                    m.origin().file,
-                    m.origin().line,
-                    m.name()
-                )));
-            }
-            measured.push(m);
-        }
-    }
-    if !a.tests.is_empty() {
-        for t in &a.tests {
-            if !names.contains(t.as_str()) {
-                let mut all: Vec<&str> = measured.iter().map(|m| m.name()).collect();
-                all.sort_unstable();
-                return Err(CliError::bad(
-                    "--test",
-                    t,
-                    &format!("one of {}", all.join(", ")),
-                ));
-            }
-        }
-        measured.retain(|m| a.tests.iter().any(|t| t == m.name()));
-    }
-    if let Some(Measured::Twhc(t)) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
-        return Err(CliError::Input(format!(
-            "{}:{}: test {:?} is a twhc test: comparing TWHC convergence is not supported yet \
-             (it needs the twhc test command); leave it out with --test",
-            t.origin.file, t.origin.line, t.name
-        )));
-    }
+    let measured = campaign::read_all(&a.measured, &a.tests)?;
     let dir = output_dir(a.out.as_ref(), "compare")?;
     let (spec, _) = a.specimen.obtain(&model, &a.run)?;
     let settings = RunSettings {
@@ -132,59 +86,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         measured.len(),
         a.run.threads.min(measured.len().max(1))
     );
-    let outcomes: Vec<Outcome> = pool.install(|| {
-        measured
-            .par_iter()
-            .map(|m| match m {
-                Measured::Curve(t) => run_test(
-                    &spec,
-                    &model,
-                    &settings,
-                    t.confining,
-                    model_max_strain(t),
-                    false,
-                )
-                .map(Outcome::Curve),
-                Measured::Scalar(t) => {
-                    // The bulk density needs no run; anything else does.
-                    let needs = t.properties.iter().any(|p| p.0 != Property::BulkDensity);
-                    if needs {
-                        run_test(&spec, &model, &settings, t.confining, a.max_strain, true)
-                            .map(|r| Outcome::Scalar(Some(r)))
-                    } else {
-                        Ok(Outcome::Scalar(None))
-                    }
-                }
-                Measured::Twhc(_) => unreachable_twhc(),
-            })
-            .collect::<Result<Vec<_>>>()
-    })?;
-    let bulk_density = model.density * (1.0 - spec.porosity);
-    let mut tests = Vec::new();
-    let mut plots = Vec::new();
-    for (k, (m, o)) in measured.iter().zip(&outcomes).enumerate() {
-        match (m, o) {
-            (Measured::Curve(t), Outcome::Curve(r)) => {
-                let c = compare_curve(t, &r.curve);
-                let name = report::plot_name(k, &t.name);
-                plots.push((name.clone(), report::curve_svg(t, &c, &r.curve)));
-                tests.push(report::curve_test(t, &c, Some(name)));
-            }
-            (Measured::Scalar(t), Outcome::Scalar(r)) => {
-                let s = r.as_ref().map(|r| summarise(&r.curve));
-                tests.push(report::scalar_test(t, |p| match (p, s) {
-                    (Property::BulkDensity, _) => bulk_density,
-                    (_, None) => 0.0,
-                    (Property::PeakDeviatoric, Some(s)) => s.peak_q,
-                    (Property::StrainAtPeak, Some(s)) => s.strain_at_peak,
-                    (Property::YoungsModulus, Some(s)) => s.youngs_modulus,
-                    (Property::PoissonRatio, Some(s)) => s.poisson_ratio,
-                    (Property::ResidualDeviatoric, Some(s)) => s.residual_q,
-                }));
-            }
-            _ => return Err(CliError::Other("internal: outcome of another test".into())),
-        }
-    }
+    let outcomes = run_campaign(&measured, &spec, &model, &settings, a.max_strain, &pool)?;
     let settings_json = serde_json::json!({
         "strain_rate_per_s": a.strain_rate,
         "output_every": a.output_every,
@@ -198,17 +100,8 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         "measured": a.measured.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "model": model,
     });
-    let rep = report::assemble(tests, settings_json);
-    let json = serde_json::to_string_pretty(&rep).map_err(|e| CliError::Other(e.to_string()))?;
-    create_dir(&dir)?;
-    for (name, svg) in &plots {
-        atomic::write(&dir.join(name), svg.as_bytes())?;
-    }
-    atomic::write(&dir.join("report.json"), format!("{json}\n").as_bytes())?;
-    atomic::write(
-        &dir.join("report.html"),
-        report::html(&rep, &measured).as_bytes(),
-    )?;
+    let (rep, plots) = build_report(&measured, &outcomes, &model, &spec, settings_json, true)?;
+    let json = report::write_folder(&dir, &rep, &plots, &measured)?;
     if a.json {
         println!("{json}");
     } else {
@@ -220,11 +113,4 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-/// TWHC tests are refused before the runs start.
-fn unreachable_twhc() -> Result<Outcome> {
-    Err(CliError::Input(
-        "comparing TWHC convergence is not supported yet".into(),
-    ))
 }

@@ -208,6 +208,48 @@ pub fn read(path: &Path) -> Result<Vec<Measured>> {
     )
 }
 
+/// Reads every measurement file of a comparison: test names unique across the files, only
+/// the tests named in `keep` (all when empty), and no TWHC test (not comparable yet).
+pub fn read_all(files: &[std::path::PathBuf], keep: &[String]) -> Result<Vec<Measured>> {
+    let mut measured: Vec<Measured> = Vec::new();
+    let mut names = std::collections::HashSet::new();
+    for f in files {
+        for m in read(f)? {
+            if !names.insert(m.name().to_string()) {
+                return Err(CliError::Input(format!(
+                    "{}:{}: column 1 (test): test {:?} appears in two files; test names must be unique",
+                    m.origin().file,
+                    m.origin().line,
+                    m.name()
+                )));
+            }
+            measured.push(m);
+        }
+    }
+    if !keep.is_empty() {
+        for t in keep {
+            if !names.contains(t.as_str()) {
+                let mut all: Vec<&str> = measured.iter().map(|m| m.name()).collect();
+                all.sort_unstable();
+                return Err(CliError::bad(
+                    "--test",
+                    t,
+                    &format!("one of {}", all.join(", ")),
+                ));
+            }
+        }
+        measured.retain(|m| keep.iter().any(|t| t == m.name()));
+    }
+    if let Some(Measured::Twhc(t)) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
+        return Err(CliError::Input(format!(
+            "{}:{}: test {:?} is a twhc test: comparing TWHC convergence is not supported yet \
+             (it needs the twhc test command); leave it out with --test",
+            t.origin.file, t.origin.line, t.name
+        )));
+    }
+    Ok(measured)
+}
+
 /// The header's column positions.
 struct Columns {
     names: Vec<String>,

@@ -18,11 +18,12 @@ pub mod campaign;
 pub mod report;
 
 use crate::args::Precision;
-use crate::error::Result;
+use crate::error::{CliError, Result};
 use crate::lab::triaxial::{self, summarise, CurvePoint, TriaxialConfig, TriaxialResult};
 use crate::model::Model;
 use crate::specimen::Specimen;
-use campaign::CurveTest;
+use campaign::{CurveTest, Measured, Property};
+use rayon::prelude::*;
 
 /// Stage names, in curve order.
 pub const STAGES: [&str; 5] = ["elastic", "pre_peak", "peak", "post_peak", "residual"];
@@ -265,6 +266,97 @@ pub fn model_max_strain(m: &CurveTest) -> f64 {
     let last = *m.strain.last().unwrap_or(&0.0);
     let peak = m.strain[peak_index(&m.q)].max(0.0);
     (last + 0.5 * peak).clamp(1e-4, 0.5)
+}
+
+/// What the model gave for one measured test.
+pub enum Outcome {
+    /// The run behind a measured curve.
+    Curve(TriaxialResult),
+    /// The run behind scalar properties (none when only the bulk density is measured).
+    Scalar(Option<TriaxialResult>),
+}
+
+/// Runs the model through every measured test, in parallel on `pool` (each run on one thread,
+/// so the results do not depend on the pool's size); `max_strain` bounds the runs behind
+/// scalar properties, curves go as far as [`model_max_strain`].
+pub fn run_campaign(
+    measured: &[Measured],
+    spec: &Specimen,
+    model: &Model,
+    settings: &RunSettings,
+    max_strain: f64,
+    pool: &rayon::ThreadPool,
+) -> Result<Vec<Outcome>> {
+    pool.install(|| {
+        measured
+            .par_iter()
+            .map(|m| match m {
+                Measured::Curve(t) => run_test(
+                    spec,
+                    model,
+                    settings,
+                    t.confining,
+                    model_max_strain(t),
+                    false,
+                )
+                .map(Outcome::Curve),
+                Measured::Scalar(t) => {
+                    // The bulk density needs no run; anything else does.
+                    let needs = t.properties.iter().any(|p| p.0 != Property::BulkDensity);
+                    if needs {
+                        run_test(spec, model, settings, t.confining, max_strain, true)
+                            .map(|r| Outcome::Scalar(Some(r)))
+                    } else {
+                        Ok(Outcome::Scalar(None))
+                    }
+                }
+                Measured::Twhc(_) => Err(CliError::Input(
+                    "comparing TWHC convergence is not supported yet".into(),
+                )),
+            })
+            .collect::<Result<Vec<_>>>()
+    })
+}
+
+/// The comparison report of `outcomes` against `measured`, and with `plots` one SVG per
+/// curve test (name, text).
+pub fn build_report(
+    measured: &[Measured],
+    outcomes: &[Outcome],
+    model: &Model,
+    spec: &Specimen,
+    settings: serde_json::Value,
+    plots: bool,
+) -> Result<(report::Report, Vec<(String, String)>)> {
+    let bulk_density = model.density * (1.0 - spec.porosity);
+    let mut tests = Vec::new();
+    let mut svgs = Vec::new();
+    for (k, (m, o)) in measured.iter().zip(outcomes).enumerate() {
+        match (m, o) {
+            (Measured::Curve(t), Outcome::Curve(r)) => {
+                let c = compare_curve(t, &r.curve);
+                let name = plots.then(|| report::plot_name(k, &t.name));
+                if let Some(name) = &name {
+                    svgs.push((name.clone(), report::curve_svg(t, &c, &r.curve)));
+                }
+                tests.push(report::curve_test(t, &c, name));
+            }
+            (Measured::Scalar(t), Outcome::Scalar(r)) => {
+                let s = r.as_ref().map(|r| summarise(&r.curve));
+                tests.push(report::scalar_test(t, |p| match (p, s) {
+                    (Property::BulkDensity, _) => bulk_density,
+                    (_, None) => 0.0,
+                    (Property::PeakDeviatoric, Some(s)) => s.peak_q,
+                    (Property::StrainAtPeak, Some(s)) => s.strain_at_peak,
+                    (Property::YoungsModulus, Some(s)) => s.youngs_modulus,
+                    (Property::PoissonRatio, Some(s)) => s.poisson_ratio,
+                    (Property::ResidualDeviatoric, Some(s)) => s.residual_q,
+                }));
+            }
+            _ => return Err(CliError::Other("internal: outcome of another test".into())),
+        }
+    }
+    Ok((report::assemble(tests, settings), svgs))
 }
 
 #[cfg(test)]

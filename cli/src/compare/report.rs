@@ -602,3 +602,23 @@ pub fn html(r: &Report, measured: &[Measured]) -> String {
     s.push_str("</pre>\n</body></html>\n");
     s
 }
+
+/// Writes a report folder: the plots, `report.json` and `report.html`, each atomically; the
+/// folder is made here, after the runs. Returns the JSON text.
+pub fn write_folder(
+    dir: &std::path::Path,
+    rep: &Report,
+    plots: &[(String, String)],
+    measured: &[Measured],
+) -> crate::error::Result<String> {
+    use crate::output::atomic;
+    let json = serde_json::to_string_pretty(rep)
+        .map_err(|e| crate::error::CliError::Other(e.to_string()))?;
+    crate::args::create_dir(dir)?;
+    for (name, svg) in plots {
+        atomic::write(&dir.join(name), svg.as_bytes())?;
+    }
+    atomic::write(&dir.join("report.json"), format!("{json}\n").as_bytes())?;
+    atomic::write(&dir.join("report.html"), html(rep, measured).as_bytes())?;
+    Ok(json)
+}
