@@ -117,7 +117,7 @@ where
 
 /// FNV-1a, 64 bits: enough to tell a damaged file from a good one (not a defence against
 /// forgery, which a local checkpoint does not need).
-fn fnv64(bytes: &[u8]) -> u64 {
+pub fn fnv64(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
         (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
     })
@@ -176,12 +176,13 @@ pub fn read(dir: &Path) -> Result<Checkpoint> {
     let bytes = match std::fs::read(&p) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            let done = dir.join("summary.json").is_file()
-                && std::fs::read_to_string(dir.join("summary.json"))
-                    .is_ok_and(|s| s.contains("\"complete\": true"));
+            // A run writes summary.json, a calibration calibrate.json.
+            let done = ["summary.json", "calibrate.json"].iter().any(|f| {
+                std::fs::read_to_string(dir.join(f)).is_ok_and(|s| s.contains("\"complete\": true"))
+            });
             return Err(CliError::Input(if done {
                 format!(
-                    "{} holds a complete run (summary.json says \"complete\": true): nothing to resume",
+                    "{} holds a complete run (its summary says \"complete\": true): nothing to resume",
                     dir.display()
                 )
             } else {

@@ -3,6 +3,7 @@
 
 pub mod args;
 pub mod bench;
+pub mod calibrate;
 pub mod checkpoint;
 pub mod cmd;
 pub mod compare;

@@ -24,10 +24,12 @@ enum Command {
     Triaxial(dem_cli::cmd::triaxial::TriaxialArgs),
     /// Unconfined compression (UCS): the triaxial test at 0 MPa.
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
-    /// Continue a checkpointed run (triaxial, uniaxial) in its output folder.
+    /// Continue a checkpointed run (triaxial, uniaxial, calibrate) in its output folder.
     Resume(dem_cli::cmd::resume::ResumeArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(dem_cli::cmd::compare::CompareArgs),
+    /// Fit base micro-parameters to a measured campaign (COBYLA on compare's error).
+    Calibrate(dem_cli::cmd::calibrate::CalibrateArgs),
     /// Run one test for several values of a micro-parameter and tabulate the response.
     Sweep(dem_cli::cmd::sweep::SweepArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Uniaxial(a) => dem_cli::cmd::triaxial::run("uniaxial", 0.0, &a),
         Command::Resume(a) => dem_cli::cmd::resume::run(&a),
         Command::Compare(a) => dem_cli::cmd::compare::run(&a),
+        Command::Calibrate(a) => dem_cli::cmd::calibrate::run(&a),
         Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),
     };
     match result {

@@ -6,14 +6,14 @@ use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
 use std::path::PathBuf;
 
-/// Flags of `dem-cli compare`.
+/// The campaign and how the model is run through it: the flags `compare` and `calibrate`
+/// share.
 #[derive(clap::Args, Debug, Clone)]
-#[command(allow_negative_numbers = true)]
-pub struct CompareArgs {
+pub struct CampaignArgs {
     /// A campaign (curves) or a scalar table (docs/compare.md); repeatable.
     #[arg(long, value_name = "FILE", required = true)]
     pub measured: Vec<PathBuf>,
-    /// Compare only this test (repeatable; default: every test in the files).
+    /// Use only this test (repeatable; default: every test in the files).
     #[arg(long = "test", value_name = "NAME")]
     pub tests: Vec<String>,
     /// Axial strain rate of the model runs, 1/s (a DEM run is not at the lab's rate).
@@ -26,6 +26,32 @@ pub struct CompareArgs {
     /// measurement).
     #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
     pub max_strain: f64,
+}
+
+impl CampaignArgs {
+    /// Checks the run flags.
+    pub fn validate(&self) -> Result<()> {
+        check_rates(self.strain_rate, self.output_every, self.max_strain)
+    }
+
+    /// How each model run goes, with the run flags' precision and seed.
+    pub fn settings(&self, run: &RunArgs) -> RunSettings {
+        RunSettings {
+            strain_rate: self.strain_rate,
+            output_every: self.output_every,
+            precision: run.precision,
+            seed: run.seed,
+        }
+    }
+}
+
+/// Flags of `dem-cli compare`.
+#[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
+pub struct CompareArgs {
+    /// The campaign and the model runs.
+    #[command(flatten)]
+    pub campaign: CampaignArgs,
     /// Output folder for report.html, report.json and the plots (default: a new `compare`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -67,37 +93,33 @@ pub fn check_rates(strain_rate: f64, output_every: f64, max_strain: f64) -> Resu
 
 /// Runs the comparison.
 pub fn run(a: &CompareArgs) -> Result<()> {
-    check_rates(a.strain_rate, a.output_every, a.max_strain)?;
+    let c = &a.campaign;
+    c.validate()?;
     a.run.validate()?;
     let model = a.model.resolve()?;
     // Every file is read and checked before anything runs or any folder is made.
-    let measured = campaign::read_all(&a.measured, &a.tests)?;
+    let measured = campaign::read_all(&c.measured, &c.tests)?;
     let dir = output_dir(a.out.as_ref(), "compare")?;
     let (spec, _) = a.specimen.obtain(&model, &a.run)?;
-    let settings = RunSettings {
-        strain_rate: a.strain_rate,
-        output_every: a.output_every,
-        precision: a.run.precision,
-        seed: a.run.seed,
-    };
+    let settings = c.settings(&a.run);
     let pool = crate::args::thread_pool(a.run.threads)?;
     eprintln!(
         "running the model for {} test(s), {} at a time",
         measured.len(),
         a.run.threads.min(measured.len().max(1))
     );
-    let outcomes = run_campaign(&measured, &spec, &model, &settings, a.max_strain, &pool)?;
+    let outcomes = run_campaign(&measured, &spec, &model, &settings, c.max_strain, &pool)?;
     let settings_json = serde_json::json!({
-        "strain_rate_per_s": a.strain_rate,
-        "output_every": a.output_every,
-        "max_strain_scalar_runs": a.max_strain,
+        "strain_rate_per_s": c.strain_rate,
+        "output_every": c.output_every,
+        "max_strain_scalar_runs": c.max_strain,
         "precision": a.run.precision.name(),
         "threads": a.run.threads,
         "seed": a.run.seed,
         "particles": spec.disks.len(),
         "porosity": spec.porosity,
         "specimen": a.specimen.specimen.as_ref().map_or("packed by this run".to_string(), |p| p.display().to_string()),
-        "measured": a.measured.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "measured": c.measured.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "model": model,
     });
     let (rep, plots) = build_report(&measured, &outcomes, &model, &spec, settings_json, true)?;

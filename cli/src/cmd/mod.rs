@@ -1,5 +1,6 @@
 //! One module per subcommand: flags in, validated configuration, run, outputs.
 
+pub mod calibrate;
 pub mod compare;
 pub mod figures;
 pub mod pack;

@@ -1,0 +1,617 @@
+//! `dem-cli calibrate`: fits base micro-parameters to a measured campaign with COBYLA, a
+//! derivative-free optimiser, minimising compare's overall error (docs/calibration.md).
+//!
+//! Every evaluation runs the campaign's tests (in parallel, one thread each) on the same
+//! specimen and seed, so the error is a deterministic function of the knobs. Each evaluation's
+//! result is kept in the checkpoint, keyed by the exact knob values; `dem-cli resume DIR`
+//! replays the optimiser from it (the same calls in the same order, answered from the cache)
+//! and carries on, so a resumed calibration writes the same bytes as one never stopped.
+
+use crate::args::{create_dir, output_dir, ModelArgs, RunArgs, SpecimenArgs};
+use crate::calibrate::{self, Knob, Target};
+use crate::checkpoint::{self, Checkpoint};
+use crate::cmd::compare::CampaignArgs;
+use crate::compare::campaign::{self, Measured, Property};
+use crate::compare::{build_report, report, run_campaign, Outcome, RunSettings};
+use crate::error::{CliError, Result};
+use crate::model::Model;
+use crate::output::{atomic, csv};
+use crate::specimen::Specimen;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Default evaluation budget: enough for COBYLA to settle five knobs (its first simplex takes
+/// six evaluations) on a smooth objective.
+pub const DEFAULT_BUDGET: usize = 40;
+/// Largest budget accepted.
+pub const MAX_BUDGET: usize = 10_000;
+/// COBYLA's first step, in the unit box: a tenth of each knob's range (a factor of 1.7 for
+/// a modulus, 0.3 for kn/ks).
+const RHO_BEGIN: f64 = 0.1;
+/// COBYLA stops once its steps are this small in the unit box (a 0.5 % change of a modulus).
+const X_TOLERANCE: f64 = 1e-3;
+
+/// Flags of `dem-cli calibrate`.
+#[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
+pub struct CalibrateArgs {
+    /// The campaign and the model runs.
+    #[command(flatten)]
+    pub campaign: CampaignArgs,
+    /// The parameters to fit, comma-separated (default emod,kratio,pb_ten,pb_coh,fric; emod
+    /// moves pb_emod and kratio moves pb_kratio with it).
+    #[arg(long, value_name = "P1,P2,...", value_delimiter = ',')]
+    pub fit: Vec<String>,
+    /// Most evaluations (each one runs every test of the campaign).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
+    pub budget: usize,
+    /// Output folder (default: a new `calibrate`); must be new or empty.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print calibrate.json on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// The starting model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Precision, threads (tests run in parallel, one thread each), seed.
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// The specimen, loaded or packed once (the same for every evaluation).
+    #[command(flatten)]
+    pub specimen: SpecimenArgs,
+}
+
+/// Everything a calibration needs to start or resume (the checkpoint's configuration).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Job {
+    /// Measurement files, absolute, with a checksum of each (a resume refuses a changed file).
+    files: Vec<(String, u64)>,
+    tests: Vec<String>,
+    knobs: Vec<Knob>,
+    start: Model,
+    budget: usize,
+    strain_rate: f64,
+    output_every: f64,
+    max_strain: f64,
+    precision_f32: bool,
+    seed: u64,
+    threads: usize,
+    /// The specimen file's text (the run does not depend on a file that may move).
+    specimen: String,
+    json: bool,
+}
+
+impl Job {
+    fn settings(&self) -> RunSettings {
+        RunSettings {
+            strain_rate: self.strain_rate,
+            output_every: self.output_every,
+            precision: if self.precision_f32 {
+                crate::args::Precision::F32
+            } else {
+                crate::args::Precision::F64
+            },
+            seed: self.seed,
+        }
+    }
+
+    /// The measurement files read again (refused if one changed since the start).
+    fn measured(&self) -> Result<Vec<Measured>> {
+        let mut paths = Vec::new();
+        for (f, sum) in &self.files {
+            let bytes = std::fs::read(f).map_err(|e| {
+                CliError::Input(format!("cannot read the measurement file {f}: {e}"))
+            })?;
+            if checkpoint::fnv64(&bytes) != *sum {
+                return Err(CliError::Input(format!(
+                    "{f} changed since the calibration started: a resumed calibration needs the same campaign"
+                )));
+            }
+            paths.push(PathBuf::from(f));
+        }
+        campaign::read_all(&paths, &self.tests)
+    }
+}
+
+/// One call of the objective: the unit-box point and the error there.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Evaluation {
+    u: Vec<f64>,
+    error: f64,
+}
+
+fn same_point(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Runs the calibration.
+pub fn run(a: &CalibrateArgs) -> Result<()> {
+    let c = &a.campaign;
+    c.validate()?;
+    a.run.validate()?;
+    let start = a.model.resolve()?;
+    let knobs = calibrate::knobs(&a.fit)?;
+    for k in &knobs {
+        k.check_start(&start)?;
+    }
+    let least = knobs.len() + 2;
+    if !(least..=MAX_BUDGET).contains(&a.budget) {
+        return Err(CliError::bad(
+            "--budget",
+            a.budget,
+            &format!(
+                "{least} to {MAX_BUDGET} evaluations (at least the {} knob(s) + 2: COBYLA's first simplex)",
+                knobs.len()
+            ),
+        ));
+    }
+    // Absolute paths, so the reports and a resume from elsewhere name the same files.
+    let mut files = Vec::new();
+    for f in &c.measured {
+        let abs = std::fs::canonicalize(f).map_err(|e| {
+            CliError::Input(format!(
+                "cannot read the measurement file {}: {e}",
+                f.display()
+            ))
+        })?;
+        let bytes = std::fs::read(&abs).map_err(|e| {
+            CliError::Input(format!(
+                "cannot read the measurement file {}: {e}",
+                f.display()
+            ))
+        })?;
+        files.push((abs.display().to_string(), checkpoint::fnv64(&bytes)));
+    }
+    let mut job = Job {
+        files,
+        tests: c.tests.clone(),
+        knobs,
+        start,
+        budget: a.budget,
+        strain_rate: c.strain_rate,
+        output_every: c.output_every,
+        max_strain: c.max_strain,
+        precision_f32: a.run.precision == crate::args::Precision::F32,
+        seed: a.run.seed,
+        threads: a.run.threads,
+        specimen: String::new(),
+        json: a.json,
+    };
+    check_usable(&job.measured()?, &job.knobs)?;
+    let dir = output_dir(a.out.as_ref(), "calibrate")?;
+    if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
+        return Err(CliError::bad(
+            "--out",
+            dir.display(),
+            "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted calibration)",
+        ));
+    }
+    let (spec, _) = a.specimen.obtain(&start, &a.run)?;
+    job.specimen = spec.to_text();
+    create_dir(&dir)?;
+    atomic::write(&dir.join("specimen.txt"), job.specimen.as_bytes())?;
+    execute(&dir, &job, Vec::new())
+}
+
+/// Continues the calibration checkpointed in `dir`.
+pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
+    let job: Job = checkpoint::decode(&c.config, "configuration")?;
+    let cache: Vec<Evaluation> = checkpoint::decode(&c.driver, "evaluation cache")?;
+    checkpoint::clean_temporaries(dir)?;
+    eprintln!(
+        "resuming calibrate in {}: {} evaluation(s) cached, replaying the optimiser",
+        dir.display(),
+        cache.len()
+    );
+    execute(dir, &job, cache)
+}
+
+/// A campaign the knobs can move: at least one curve, or a scalar test with a property other
+/// than the bulk density (which no knob changes).
+fn check_usable(measured: &[Measured], knobs: &[Knob]) -> Result<()> {
+    let usable = measured.iter().any(|m| match m {
+        Measured::Curve(_) => true,
+        Measured::Scalar(t) => t.properties.iter().any(|p| p.0 != Property::BulkDensity),
+        Measured::Twhc(_) => false,
+    });
+    if usable {
+        return Ok(());
+    }
+    let names: Vec<&str> = knobs.iter().map(|k| k.name.as_str()).collect();
+    Err(CliError::Input(format!(
+        "--measured: no usable test to calibrate {} on: a campaign needs a curve or a scalar \
+         property other than bulk_density_kg_m3 (the tests given: {})",
+        names.join(", "),
+        measured
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    )))
+}
+
+/// What the objective keeps between calls.
+struct State {
+    calls: Vec<Evaluation>,
+    /// Model runs made by this process (cache hits excluded).
+    runs: usize,
+    /// The first failure or the interruption; later calls return at once.
+    failure: Option<CliError>,
+    /// The campaign's outcomes at the start and at the best point so far, when run here.
+    start_outcomes: Option<Vec<Outcome>>,
+    best: Option<(f64, Vec<f64>, Vec<Outcome>)>,
+}
+
+fn model_for(job: &Job, u0: &[f64], u: &[f64]) -> Result<Model> {
+    // The start exactly, not its round trip through the unit box.
+    if same_point(u, u0) {
+        Ok(job.start)
+    } else {
+        calibrate::model_at(&job.knobs, &job.start, u)
+    }
+}
+
+fn knob_values(job: &Job, m: &Model) -> String {
+    job.knobs
+        .iter()
+        .map(|k| format!("{}={:.4}", k.name, k.get(m)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn save(dir: &Path, job: &Job, calls: &[Evaluation]) -> Result<()> {
+    checkpoint::write(
+        dir,
+        &Checkpoint {
+            command: "calibrate".into(),
+            step: calls.len() as u64,
+            config: checkpoint::encode(job)?,
+            world: Vec::new(),
+            driver: checkpoint::encode(calls)?,
+        },
+    )
+}
+
+fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
+    let measured = job.measured()?;
+    let spec = Specimen::parse(&job.specimen, "the calibration's specimen")?;
+    let settings = job.settings();
+    let pool = crate::args::thread_pool(job.threads)?;
+    crate::interrupt::install();
+    let u0: Vec<f64> = job
+        .knobs
+        .iter()
+        .map(|k| k.unit(k.get(&job.start)))
+        .collect();
+    if cache.is_empty() {
+        save(dir, job, &[])?;
+    }
+    eprintln!(
+        "calibrating {} on {} test(s), {} at a time, budget {} evaluations",
+        job.knobs
+            .iter()
+            .map(|k| k.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        measured.len(),
+        job.threads.min(measured.len().max(1)),
+        job.budget
+    );
+    let state = RefCell::new(State {
+        calls: Vec::new(),
+        runs: 0,
+        failure: None,
+        start_outcomes: None,
+        best: None,
+    });
+    let error_of = |m: &Model| -> Result<(f64, Vec<Outcome>)> {
+        let outcomes = run_campaign(&measured, &spec, m, &settings, job.max_strain, &pool)?;
+        let (rep, _) = build_report(
+            &measured,
+            &outcomes,
+            m,
+            &spec,
+            serde_json::Value::Null,
+            false,
+        )?;
+        Ok((rep.overall_error, outcomes))
+    };
+    let objective = |u: &[f64], _: &mut ()| -> f64 {
+        let mut st = state.borrow_mut();
+        let last = st.calls.last().map_or(0.0, |e| e.error);
+        if st.failure.is_some() {
+            return last;
+        }
+        let known = cache
+            .iter()
+            .chain(st.calls.iter())
+            .find(|e| same_point(&e.u, u))
+            .map(|e| e.error);
+        let (error, fresh) = match known {
+            Some(e) => (e, false),
+            None => {
+                if crate::interrupt::requested() {
+                    st.failure = Some(CliError::Interrupted(format!(
+                        "interrupted after {} evaluation(s): checkpoint written; continue with `dem-cli resume {}`",
+                        st.calls.len(),
+                        dir.display()
+                    )));
+                    return last;
+                }
+                let run = model_for(job, &u0, u).and_then(|m| error_of(&m));
+                match run {
+                    Ok((e, outcomes)) => {
+                        st.runs += 1;
+                        if same_point(u, &u0) {
+                            st.start_outcomes = Some(outcomes);
+                        } else if st.best.as_ref().is_none_or(|b| e < b.0) {
+                            st.best = Some((e, u.to_vec(), outcomes));
+                        }
+                        (e, true)
+                    }
+                    Err(e) => {
+                        st.failure = Some(e);
+                        return last;
+                    }
+                }
+            }
+        };
+        st.calls.push(Evaluation {
+            u: u.to_vec(),
+            error,
+        });
+        if fresh {
+            if let Err(e) = save(dir, job, &st.calls) {
+                st.failure = Some(e);
+            }
+        }
+        let best = st
+            .calls
+            .iter()
+            .map(|e| e.error)
+            .fold(f64::INFINITY, f64::min);
+        let model = model_for(job, &u0, u).unwrap_or(job.start);
+        eprintln!(
+            "evaluation {}/{}: error {error:.5}, best {best:.5}{}; {}",
+            st.calls.len(),
+            job.budget,
+            if fresh { "" } else { " (from the cache)" },
+            knob_values(job, &model)
+        );
+        error
+    };
+    let n = job.knobs.len();
+    let no_constraints: Vec<&dyn cobyla::Func<()>> = Vec::new();
+    let outcome = cobyla::minimize(
+        objective,
+        &u0,
+        &vec![(0.0, 1.0); n],
+        &no_constraints,
+        (),
+        job.budget,
+        cobyla::RhoBeg::All(RHO_BEGIN),
+        Some(cobyla::StopTols {
+            xtol_abs: vec![X_TOLERANCE; n],
+            ..cobyla::StopTols::default()
+        }),
+    );
+    let stop = match &outcome {
+        Ok((s, _, _)) => format!("{s:?}"),
+        Err((s, _, _)) => format!("{s:?}"),
+    };
+    let mut st = state.into_inner();
+    if let Some(e) = st.failure.take() {
+        if matches!(e, CliError::Interrupted(_)) {
+            write_journal(dir, job, &u0, &st.calls)?;
+            write_json(
+                dir,
+                &serde_json::json!({
+                    "complete": false,
+                    "status": e.to_string(),
+                    "evaluations": st.calls.len(),
+                }),
+            )?;
+        }
+        return Err(e);
+    }
+    finish(dir, job, &measured, &spec, &u0, st, &stop, &error_of)
+}
+
+/// The evaluation journal: one row per call of the objective.
+fn write_journal(dir: &Path, job: &Job, u0: &[f64], calls: &[Evaluation]) -> Result<()> {
+    let mut s = String::from("evaluation,error,best_error");
+    for k in &job.knobs {
+        let _ = write!(s, ",{}", k.column());
+    }
+    s.push('\n');
+    let mut best = f64::INFINITY;
+    for (i, e) in calls.iter().enumerate() {
+        best = best.min(e.error);
+        let m = model_for(job, u0, &e.u)?;
+        let _ = write!(s, "{},{},{}", i + 1, e.error, best);
+        for k in &job.knobs {
+            let _ = write!(s, ",{}", k.get(&m));
+        }
+        s.push('\n');
+    }
+    atomic::write(&dir.join("evaluations.csv"), s.as_bytes())
+}
+
+fn write_json(dir: &Path, v: &serde_json::Value) -> Result<String> {
+    let json = serde_json::to_string_pretty(v).map_err(|e| CliError::Other(e.to_string()))?;
+    atomic::write(&dir.join("calibrate.json"), format!("{json}\n").as_bytes())?;
+    Ok(json)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    dir: &Path,
+    job: &Job,
+    measured: &[Measured],
+    spec: &Specimen,
+    u0: &[f64],
+    st: State,
+    stop: &str,
+    error_of: &dyn Fn(&Model) -> Result<(f64, Vec<Outcome>)>,
+) -> Result<()> {
+    // The best call (the first of equals), and the start: from memory when this process ran
+    // them, else run again (deterministic, so the same numbers as the cached ones).
+    let (ib, best) = st
+        .calls
+        .iter()
+        .enumerate()
+        .fold((usize::MAX, f64::INFINITY), |b, (i, e)| {
+            if e.error < b.1 {
+                (i, e.error)
+            } else {
+                b
+            }
+        });
+    if ib == usize::MAX {
+        return Err(CliError::Other("the optimiser made no evaluation".into()));
+    }
+    let u_best = st.calls[ib].u.clone();
+    let after_model = model_for(job, u0, &u_best)?;
+    let start_outcomes = match st.start_outcomes {
+        Some(o) => o,
+        None => error_of(&job.start)?.1,
+    };
+    let after_outcomes = if same_point(&u_best, u0) {
+        None
+    } else {
+        match st.best {
+            Some((_, u, o)) if same_point(&u, &u_best) => Some(o),
+            _ => Some(error_of(&after_model)?.1),
+        }
+    };
+    let settings = |m: &Model| {
+        serde_json::json!({
+            "strain_rate_per_s": job.strain_rate,
+            "output_every": job.output_every,
+            "max_strain_scalar_runs": job.max_strain,
+            "precision": job.settings().precision.name(),
+            "seed": job.seed,
+            "particles": spec.disks.len(),
+            "porosity": spec.porosity,
+            "specimen": "specimen.txt in the calibration folder",
+            "measured": job.files.iter().map(|f| f.0.clone()).collect::<Vec<_>>(),
+            "model": m,
+        })
+    };
+    let (rep_before, plots) = build_report(
+        measured,
+        &start_outcomes,
+        &job.start,
+        spec,
+        settings(&job.start),
+        true,
+    )?;
+    report::write_folder(&dir.join("before"), &rep_before, &plots, measured)?;
+    let after = after_outcomes.as_ref().unwrap_or(&start_outcomes);
+    let (rep_after, plots) = build_report(
+        measured,
+        after,
+        &after_model,
+        spec,
+        settings(&after_model),
+        true,
+    )?;
+    let after_dir = dir.join("after");
+    report::write_folder(&after_dir, &rep_after, &plots, measured)?;
+    // The fitted model's curves, for plotting or for checking `triaxial --model` against.
+    for (k, (m, o)) in measured.iter().zip(after).enumerate() {
+        if let (Measured::Curve(t), Outcome::Curve(r)) = (m, o) {
+            let name = report::plot_name(k, &t.name).replace(".svg", ".csv");
+            let text = csv::triaxial_curve(&t.name, t.kind.name(), t.confining / 1e6, &r.curve);
+            atomic::write(&after_dir.join(name), text.as_bytes())?;
+        }
+    }
+    atomic::write(&dir.join("model.toml"), after_model.to_toml().as_bytes())?;
+    write_journal(dir, job, u0, &st.calls)?;
+    let knobs: Vec<serde_json::Value> = job
+        .knobs
+        .iter()
+        .map(|k| {
+            let Target::Param { tied, .. } = &k.target;
+            serde_json::json!({
+                "name": k.name,
+                "unit": k.unit,
+                "lower": k.lo,
+                "upper": k.hi,
+                "log_scale": k.log,
+                "tied": tied,
+                "start": k.get(&job.start),
+                "fitted": k.get(&after_model),
+            })
+        })
+        .collect();
+    let files: Vec<String> = job
+        .files
+        .iter()
+        .map(|f| format!("--measured {}", f.0))
+        .collect();
+    let reproduce = format!(
+        "dem-cli compare {} --model DIR/model.toml --specimen DIR/specimen.txt --strain-rate {} \
+         --output-every {} --max-strain {} --precision {} --seed {}",
+        files.join(" "),
+        job.strain_rate,
+        job.output_every,
+        job.max_strain,
+        job.settings().precision.name(),
+        job.seed
+    );
+    let error_before = rep_before.overall_error;
+    let error_after = rep_after.overall_error;
+    let v = serde_json::json!({
+        "complete": true,
+        "error_before": error_before,
+        "error_after": error_after,
+        "reduction": if error_before > 0.0 { 1.0 - error_after / error_before } else { 0.0 },
+        "evaluations": st.calls.len(),
+        "best_evaluation": ib + 1,
+        "budget": job.budget,
+        "optimiser": format!("COBYLA (crate cobyla) on the unit box, first step {RHO_BEGIN}, stop at steps below {X_TOLERANCE}"),
+        "stop": stop,
+        "knobs": knobs,
+        "model": after_model,
+        "model_before": job.start,
+        "objective": "compare's overall_error: RMS over the tests of each test's RMS q difference / measured peak",
+        "reproduce": reproduce,
+        "reproduce_note": "DIR is this calibration's folder",
+    });
+    let json = write_json(dir, &v)?;
+    checkpoint::remove(dir)?;
+    debug_assert!(best.is_finite());
+    if job.json {
+        println!("{json}");
+    } else {
+        println!(
+            "error {error_before:.4} -> {error_after:.4} after {} evaluation(s) ({} model run(s) here; stop: {stop})",
+            st.calls.len(),
+            st.runs
+        );
+        for k in &job.knobs {
+            println!(
+                "  {:<8} {:>10.4} -> {:>10.4} {} (bounds {} to {})",
+                k.name,
+                k.get(&job.start),
+                k.get(&after_model),
+                k.unit,
+                k.lo,
+                k.hi
+            );
+        }
+        println!(
+            "wrote {}/{{model.toml, calibrate.json, evaluations.csv, specimen.txt}}, before/ and after/ reports",
+            dir.display()
+        );
+        println!(
+            "reproduce: {}",
+            reproduce.replace("DIR", &dir.display().to_string())
+        );
+    }
+    Ok(())
+}

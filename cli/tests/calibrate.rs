@@ -1,0 +1,454 @@
+//! `dem-cli calibrate` through the binary, at coarse resolution (Rmin 2 mm, about 300 disks):
+//! a campaign made by a known model on the same specimen and seed is recovered from the
+//! preset; the knobs stay within their bounds; the written model.toml reproduces the fitted
+//! curve with `triaxial --model`; bad input is refused with exit code 2 before any folder is
+//! made; a calibration killed with SIGKILL resumes to the same bytes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dem-cli"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dem-calibrate-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn ok(out: Output, what: &str) -> Output {
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// The coarse specimen every run here shares, packed once by the binary.
+fn specimen() -> &'static Path {
+    static SPEC: OnceLock<PathBuf> = OnceLock::new();
+    SPEC.get_or_init(|| {
+        let p = scratch("specimen").join("coarse.txt");
+        ok(
+            bin()
+                .args([
+                    "pack",
+                    "--rmin",
+                    "2.0",
+                    "--threads",
+                    "1",
+                    "--seed",
+                    "3",
+                    "--out",
+                ])
+                .arg(&p)
+                .output()
+                .unwrap(),
+            "pack",
+        );
+        p
+    })
+}
+
+const RATE: &str = "0.5";
+
+/// A campaign of triaxial curves at `confining` MPa made by sandstone-10 with `sets`, on the
+/// shared specimen: each test's curve.csv, concatenated under one header.
+fn campaign(dir: &Path, sets: &[&str], confining: &[&str]) -> PathBuf {
+    let mut text = String::new();
+    for c in confining {
+        let out = dir.join(format!("truth-{c}"));
+        let mut cmd = bin();
+        cmd.args(["triaxial", "--confining", c, "--strain-rate", RATE])
+            .args(["--max-strain", "0.012", "--threads", "1", "--specimen"])
+            .arg(specimen())
+            .arg("--out")
+            .arg(&out);
+        for s in sets {
+            cmd.args(["--set", s]);
+        }
+        ok(cmd.output().unwrap(), "truth run");
+        let curve = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+        let skip = if text.is_empty() { 0 } else { 1 };
+        for l in curve.lines().skip(skip) {
+            text.push_str(l);
+            text.push('\n');
+        }
+    }
+    let p = dir.join("campaign.csv");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn calibrate_args(
+    campaign: &Path,
+    out: &Path,
+    fit: &str,
+    budget: &str,
+    threads: &str,
+) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "calibrate",
+        "--strain-rate",
+        RATE,
+        "--fit",
+        fit,
+        "--budget",
+        budget,
+        "--threads",
+        threads,
+        "--json",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for (flag, p) in [
+        ("--measured", campaign),
+        ("--specimen", specimen()),
+        ("--out", out),
+    ] {
+        a.push(flag.into());
+        a.push(p.display().to_string());
+    }
+    a
+}
+
+fn json(out: &Output) -> serde_json::Value {
+    serde_json::from_slice(&out.stdout).expect("--json prints calibrate.json")
+}
+
+fn knob<'a>(j: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    j["knobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|k| k["name"] == name)
+        .unwrap()
+}
+
+/// Every knob value of every evaluation in evaluations.csv lies within the knob's bounds.
+fn assert_within_bounds(dir: &Path, j: &serde_json::Value) {
+    let text = std::fs::read_to_string(dir.join("evaluations.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len() as u64, j["evaluations"].as_u64().unwrap());
+    for (i, k) in j["knobs"].as_array().unwrap().iter().enumerate() {
+        let (lo, hi) = (k["lower"].as_f64().unwrap(), k["upper"].as_f64().unwrap());
+        let col = 3 + i;
+        assert!(header[col].starts_with(k["name"].as_str().unwrap()));
+        for r in &rows {
+            assert!(
+                r[col] >= lo && r[col] <= hi,
+                "{} = {} outside [{lo}, {hi}]",
+                header[col],
+                r[col]
+            );
+        }
+    }
+}
+
+/// Recovery: the campaign is made by sandstone-10 with emod (and pb_emod with it) and pb_ten
+/// raised by 30 %, at 0.5 and 2 MPa, on the specimen and seed the calibration uses, so the
+/// truth has error exactly 0 and the start (the preset) does not.
+///
+/// Tolerances: the modulus is fixed by the elastic stage, which varies smoothly with emod, so
+/// it must come back within 5 %. The bond strength is read from the peak and after, where a
+/// 300-disk specimen fails along a different path for any change of the parameters: one step
+/// off the truth the error jumps to a floor of 0.03 to 0.05 (measured at pb_ten 4.5 to 6 MPa
+/// around the truth, 5.4), which hides strength differences of a few per cent; so pb_ten
+/// within 10 %, and the error must fall by a factor of at least 3 (the start is about 0.15).
+#[test]
+fn a_known_model_is_recovered_and_its_file_reproduces_the_fitted_curve() {
+    let d = scratch("recovery");
+    let camp = campaign(
+        &d,
+        &["emod=1300", "pb_emod=1300", "pb_ten=5.395"],
+        &["0.5", "2"],
+    );
+    let out = d.join("fit");
+    let run = ok(
+        bin()
+            .args(calibrate_args(&camp, &out, "emod,pb_ten", "30", "2"))
+            .output()
+            .unwrap(),
+        "calibrate",
+    );
+    let j = json(&run);
+    let (before, after) = (
+        j["error_before"].as_f64().unwrap(),
+        j["error_after"].as_f64().unwrap(),
+    );
+    assert!(after * 3.0 < before, "error {before} -> {after}");
+    let emod = knob(&j, "emod")["fitted"].as_f64().unwrap();
+    let ten = knob(&j, "pb_ten")["fitted"].as_f64().unwrap();
+    assert!(
+        (emod / 1300.0 - 1.0).abs() < 0.05,
+        "emod {emod}, truth 1300"
+    );
+    assert!(
+        (ten / 5.395 - 1.0).abs() < 0.10,
+        "pb_ten {ten}, truth 5.395"
+    );
+    // Tied: pb_emod moved with emod.
+    assert_eq!(j["model"]["pb_emod"], j["model"]["emod"]);
+    assert_within_bounds(&out, &j);
+    for f in [
+        "before/report.html",
+        "after/report.html",
+        "after/report.json",
+        "model.toml",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+
+    // model.toml round trip: `triaxial --model` on the kept specimen gives the fitted curve,
+    // point for point, as far as the triaxial run goes (it stops after the peak).
+    let tri = d.join("tri");
+    ok(
+        bin()
+            .args([
+                "triaxial",
+                "--confining",
+                "2",
+                "--strain-rate",
+                RATE,
+                "--max-strain",
+                "0.012",
+            ])
+            .args(["--threads", "1", "--model"])
+            .arg(out.join("model.toml"))
+            .arg("--specimen")
+            .arg(out.join("specimen.txt"))
+            .arg("--out")
+            .arg(&tri)
+            .output()
+            .unwrap(),
+        "triaxial --model",
+    );
+    let cols = |l: &str| l.split(',').skip(3).map(String::from).collect::<Vec<_>>();
+    let mine = std::fs::read_to_string(tri.join("curve.csv")).unwrap();
+    let fitted = std::fs::read_to_string(out.join("after/02-triaxial-2MPa.csv")).unwrap();
+    let (mine, fitted): (Vec<_>, Vec<_>) = (
+        mine.lines().skip(1).map(cols).collect(),
+        fitted.lines().skip(1).map(cols).collect(),
+    );
+    assert!(mine.len() > 50 && fitted.len() >= mine.len() - 1);
+    for (i, (a, b)) in mine.iter().zip(&fitted).enumerate() {
+        assert_eq!(a, b, "curve point {i}");
+    }
+    // And compare with the file gives the fitted error.
+    let cmp = ok(
+        bin()
+            .args([
+                "compare",
+                "--strain-rate",
+                RATE,
+                "--threads",
+                "2",
+                "--json",
+                "--measured",
+            ])
+            .arg(&camp)
+            .arg("--model")
+            .arg(out.join("model.toml"))
+            .arg("--specimen")
+            .arg(out.join("specimen.txt"))
+            .arg("--out")
+            .arg(d.join("cmp"))
+            .output()
+            .unwrap(),
+        "compare --model",
+    );
+    let rep: serde_json::Value = serde_json::from_slice(&cmp.stdout).unwrap();
+    assert_eq!(rep["overall_error"].as_f64().unwrap(), after);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A truth outside the bounds (bond tensile strength 0.3 MPa, below the knob's floor of
+/// 0.5): the optimiser is pushed against the bound, reaches it and never crosses it.
+#[test]
+fn the_knobs_stay_within_their_bounds() {
+    let d = scratch("bounds");
+    let camp = campaign(&d, &["pb_ten=0.3"], &["1"]);
+    let out = d.join("fit");
+    let run = ok(
+        bin()
+            .args(calibrate_args(&camp, &out, "pb_ten", "10", "1"))
+            .output()
+            .unwrap(),
+        "calibrate",
+    );
+    let j = json(&run);
+    assert_within_bounds(&out, &j);
+    let fitted = knob(&j, "pb_ten")["fitted"].as_f64().unwrap();
+    assert!(
+        (0.5..0.55).contains(&fitted),
+        "pb_ten {fitted}: at the floor 0.5"
+    );
+    let text = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    let lowest = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).unwrap().parse::<f64>().unwrap())
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(lowest, 0.5, "the bound itself was tried");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+fn refused(args: &[&str], cwd: &Path, mentions: &[&str]) {
+    let out = bin().args(args).current_dir(cwd).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+    for m in mentions {
+        assert!(err.contains(m), "{args:?}: {err} should mention {m}");
+    }
+    assert!(
+        !cwd.join("calibrate").exists(),
+        "{args:?} made an output folder"
+    );
+}
+
+#[test]
+fn bad_input_is_refused_with_exit_2_before_any_folder_is_made() {
+    let d = scratch("bad");
+    let curve = "test,kind,confining_mpa,axial_strain,deviatoric_mpa\n\
+                 a,triaxial,1,0,0\na,triaxial,1,0.001,1\na,triaxial,1,0.002,2\n\
+                 a,triaxial,1,0.003,3\na,triaxial,1,0.004,2\n";
+    std::fs::write(d.join("c.csv"), curve).unwrap();
+    std::fs::write(
+        d.join("density.csv"),
+        "test,kind,confining_mpa,property,value\nt,uniaxial,0,bulk_density_kg_m3,1792\n",
+    )
+    .unwrap();
+    let base = ["calibrate", "--measured", "c.csv", "--rmin", "2"];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> {
+        let mut v: Vec<&str> = base.to_vec();
+        v.extend_from_slice(extra);
+        v
+    };
+    refused(
+        &with(&["--fit", "emod,density"]),
+        &d,
+        &["--fit", "density", "emod, kratio, pb_ten"],
+    );
+    refused(&with(&["--fit", "pb_emod"]), &d, &["--fit", "tied to emod"]);
+    refused(
+        &with(&["--budget", "0"]),
+        &d,
+        &["--budget", "= 0", "to 10000"],
+    );
+    refused(
+        &with(&["--fit", "fric", "--budget", "2"]),
+        &d,
+        &["--budget", "3 to 10000"],
+    );
+    refused(
+        &with(&["--set", "pb_ten=200"]),
+        &d,
+        &["pb_ten", "200", "[0.5, 100]"],
+    );
+    refused(
+        &["calibrate", "--measured", "density.csv", "--rmin", "2"],
+        &d,
+        &["--measured", "no usable test"],
+    );
+    std::fs::create_dir_all(d.join("full")).unwrap();
+    std::fs::write(d.join("full/x"), "x").unwrap();
+    refused(&with(&["--out", "full"]), &d, &["--out", "new or empty"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Every file under `dir` (recursively), by relative path, with its bytes.
+fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(p) = stack.pop() {
+        for e in std::fs::read_dir(&p).unwrap().flatten() {
+            let path = e.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path.strip_prefix(dir).unwrap().display().to_string();
+                v.push((rel, std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// Killed with SIGKILL after a few evaluations, on one thread, then resumed: the same bytes,
+/// every file, as a run on two threads never stopped (so the thread count changes nothing).
+#[test]
+fn a_calibration_killed_with_sigkill_resumes_to_the_same_bytes() {
+    use std::os::unix::fs::MetadataExt;
+    let d = scratch("sigkill");
+    let camp = campaign(&d, &["pb_ten=5.0"], &["1"]);
+    let (whole, killed) = (d.join("whole"), d.join("killed"));
+    ok(
+        bin()
+            .args(calibrate_args(&camp, &whole, "emod,pb_ten", "12", "2"))
+            .output()
+            .unwrap(),
+        "calibrate",
+    );
+    assert!(
+        !whole.join("checkpoint.bin").exists(),
+        "a complete calibration keeps no checkpoint"
+    );
+
+    let mut child = bin()
+        .args(calibrate_args(&camp, &killed, "emod,pb_ten", "12", "1"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The checkpoint is replaced after every evaluation: wait for the fourth.
+    let start = Instant::now();
+    let mut seen = Vec::new();
+    while seen.len() < 5 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "ended before it could be killed"
+        );
+        if let Ok(m) = std::fs::metadata(killed.join("checkpoint.bin")) {
+            if seen.last() != Some(&m.ino()) {
+                seen.push(m.ino());
+            }
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    assert!(!child.wait().unwrap().success());
+    assert!(
+        !killed.join("calibrate.json").exists(),
+        "killed before its end"
+    );
+
+    let out = ok(bin().arg("resume").arg(&killed).output().unwrap(), "resume");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("resuming calibrate") && err.contains("(from the cache)"),
+        "{err}"
+    );
+    let (a, b) = (tree(&whole), tree(&killed));
+    let names = |t: &[(String, Vec<u8>)]| t.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&a), names(&b));
+    for ((n, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{n} differs after the resume");
+    }
+    // A finished calibration is not resumed again.
+    let again = bin().arg("resume").arg(&killed).output().unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&d);
+}
