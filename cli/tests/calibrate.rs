@@ -386,11 +386,31 @@ fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
     v
 }
 
+/// Waits until the checkpoint in `dir` has been replaced `n` times after the first one (it
+/// is, atomically, after every evaluation).
+fn wait_for_evaluations(child: &mut std::process::Child, dir: &Path, n: usize) {
+    use std::os::unix::fs::MetadataExt;
+    let start = Instant::now();
+    let mut seen = Vec::new();
+    while seen.len() <= n {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "ended before it could be stopped"
+        );
+        if let Ok(m) = std::fs::metadata(dir.join("checkpoint.bin")) {
+            if seen.last() != Some(&m.ino()) {
+                seen.push(m.ino());
+            }
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 /// Killed with SIGKILL after a few evaluations, on one thread, then resumed: the same bytes,
 /// every file, as a run on two threads never stopped (so the thread count changes nothing).
 #[test]
 fn a_calibration_killed_with_sigkill_resumes_to_the_same_bytes() {
-    use std::os::unix::fs::MetadataExt;
     let d = scratch("sigkill");
     let camp = campaign(&d, &["pb_ten=5.0"], &["1"]);
     let (whole, killed) = (d.join("whole"), d.join("killed"));
@@ -412,22 +432,7 @@ fn a_calibration_killed_with_sigkill_resumes_to_the_same_bytes() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    // The checkpoint is replaced after every evaluation: wait for the fourth.
-    let start = Instant::now();
-    let mut seen = Vec::new();
-    while seen.len() < 5 {
-        assert!(
-            child.try_wait().unwrap().is_none(),
-            "ended before it could be killed"
-        );
-        if let Ok(m) = std::fs::metadata(killed.join("checkpoint.bin")) {
-            if seen.last() != Some(&m.ino()) {
-                seen.push(m.ino());
-            }
-        }
-        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint");
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    wait_for_evaluations(&mut child, &killed, 4);
     child.kill().unwrap();
     assert!(!child.wait().unwrap().success());
     assert!(
@@ -450,5 +455,32 @@ fn a_calibration_killed_with_sigkill_resumes_to_the_same_bytes() {
     // A finished calibration is not resumed again.
     let again = bin().arg("resume").arg(&killed).output().unwrap();
     assert_eq!(again.status.code(), Some(2));
+
+    // Ctrl-C: the evaluation in flight ends, the checkpoint stays, calibrate.json says
+    // incomplete, exit 130; the resume again gives the same bytes.
+    let stopped = d.join("stopped");
+    let mut child = bin()
+        .args(calibrate_args(&camp, &stopped, "emod,pb_ten", "12", "1"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_evaluations(&mut child, &stopped, 2);
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("dem-cli resume"));
+    assert!(stopped.join("checkpoint.bin").is_file());
+    let partial = std::fs::read_to_string(stopped.join("calibrate.json")).unwrap();
+    assert!(partial.contains("\"complete\": false"), "{partial}");
+    ok(
+        bin().arg("resume").arg(&stopped).output().unwrap(),
+        "resume",
+    );
+    assert!(tree(&whole) == tree(&stopped), "a resumed Ctrl-C differs");
     let _ = std::fs::remove_dir_all(&d);
 }
