@@ -116,6 +116,9 @@ impl Job {
     }
 }
 
+/// The campaign run for a model: its overall error and the outcomes behind it.
+type ErrorOf<'a> = dyn Fn(&Model) -> Result<(f64, Vec<Outcome>)> + 'a;
+
 /// One call of the objective: the unit-box point and the error there.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Evaluation {
@@ -455,7 +458,7 @@ fn finish(
     u0: &[f64],
     st: State,
     stop: &str,
-    error_of: &dyn Fn(&Model) -> Result<(f64, Vec<Outcome>)>,
+    error_of: &ErrorOf,
 ) -> Result<()> {
     // The best call (the first of equals), and the start: from memory when this process ran
     // them, else run again (deterministic, so the same numbers as the cached ones).
