@@ -111,7 +111,13 @@ pub fn knobs(fit: &[String]) -> Result<Vec<Knob>> {
 impl Knob {
     /// The value at `u` in [0, 1] (clamped: the optimiser's bounds are the unit box).
     pub fn value(&self, u: f64) -> f64 {
-        let u = u.clamp(0.0, 1.0);
+        // The bounds exactly at the box's faces (exp(ln x) need not give x back).
+        if u <= 0.0 {
+            return self.lo;
+        }
+        if u >= 1.0 {
+            return self.hi;
+        }
         if self.log {
             (self.lo.ln() + u * (self.hi.ln() - self.lo.ln())).exp()
         } else {
@@ -195,7 +201,7 @@ mod tests {
     fn the_map_is_a_bijection_onto_the_bounds() {
         for k in knobs(&[]).unwrap() {
             assert_eq!(k.value(0.0), k.lo);
-            assert!((k.value(1.0) - k.hi).abs() <= 1e-9 * k.hi);
+            assert_eq!(k.value(1.0), k.hi);
             assert_eq!(k.value(-3.0), k.lo, "{} below the box", k.name);
             assert_eq!(k.value(7.0), k.value(1.0), "{} above the box", k.name);
             for u in [0.1, 0.37, 0.5, 0.93] {

@@ -462,7 +462,7 @@ fn finish(
 ) -> Result<()> {
     // The best call (the first of equals), and the start: from memory when this process ran
     // them, else run again (deterministic, so the same numbers as the cached ones).
-    let (ib, best) = st
+    let (ib, _) = st
         .calls
         .iter()
         .enumerate()
@@ -587,7 +587,6 @@ fn finish(
     });
     let json = write_json(dir, &v)?;
     checkpoint::remove(dir)?;
-    debug_assert!(best.is_finite());
     if job.json {
         println!("{json}");
     } else {
