@@ -136,6 +136,9 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     c.validate()?;
     a.run.validate()?;
     let start = a.model.resolve()?;
+    // Effect values join as knobs here once the effects land (`--effect NAME[=START]`: a
+    // `Target::Effect` knob per effect, its bounds from the effect's documented range, its
+    // start applied to `start`); the optimiser, the cache and the outputs take any knob.
     let knobs = calibrate::knobs(&a.fit)?;
     for k in &knobs {
         k.check_start(&start)?;
