@@ -26,10 +26,12 @@ enum Command {
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
     /// Thick-walled hollow cylinder: borehole convergence and breakout (or --geometry plate).
     Twhc(Box<dem_cli::cmd::twhc::TwhcArgs>),
-    /// Continue a checkpointed run (triaxial, uniaxial, twhc) in its output folder.
+    /// Continue a checkpointed run (triaxial, uniaxial, twhc, calibrate) in its output folder.
     Resume(dem_cli::cmd::resume::ResumeArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(dem_cli::cmd::compare::CompareArgs),
+    /// Fit base micro-parameters to a measured campaign (COBYLA on compare's error).
+    Calibrate(dem_cli::cmd::calibrate::CalibrateArgs),
     /// Run one test for several values of a micro-parameter and tabulate the response.
     Sweep(dem_cli::cmd::sweep::SweepArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Command::Twhc(a) => dem_cli::cmd::twhc::run(&a),
         Command::Resume(a) => dem_cli::cmd::resume::run(&a),
         Command::Compare(a) => dem_cli::cmd::compare::run(&a),
+        Command::Calibrate(a) => dem_cli::cmd::calibrate::run(&a),
         Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),
     };
     match result {
