@@ -282,9 +282,14 @@ impl Cells<'_> {
     }
 }
 
-/// Strain cells: fractions, with room for a small negative start (seating, noise).
+/// Axial strain cells: fractions, with room for a small negative start (seating, noise).
 const STRAIN_RANGE: (f64, f64) = (-0.05, 0.5);
 const STRAIN_ACCEPTED: &str = "a fraction in [-0.05, 0.5] (not per cent)";
+/// Lateral and volumetric strain cells (contraction positive): a dilatant specimen goes well
+/// below zero (a triaxial run's own curve.csv reaches -0.2 and more after the peak), so only
+/// what no specimen can do is refused: a side that has closed up (1) or a width doubled (-1).
+const DEFORMATION_RANGE: (f64, f64) = ((-1.0f64).next_up(), 1.0f64.next_down());
+const DEFORMATION_ACCEPTED: &str = "a fraction in (-1, 1) (not per cent)";
 /// Stress cells, MPa.
 const STRESS_RANGE: (f64, f64) = (-1e4, 1e4);
 const STRESS_ACCEPTED: &str = "MPa in [-10000, 10000]";
@@ -501,8 +506,8 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
                 let cq = c_q.ok_or_else(|| cells.missing("deviatoric_mpa", why))?;
                 let ea = cells.number(ce, STRAIN_RANGE, STRAIN_ACCEPTED)?;
                 let q = cells.number(cq, STRESS_RANGE, STRESS_ACCEPTED)? * 1e6;
-                let el = cells.optional(c_el, STRAIN_RANGE, STRAIN_ACCEPTED)?;
-                let ev = cells.optional(c_ev, STRAIN_RANGE, STRAIN_ACCEPTED)?;
+                let el = cells.optional(c_el, DEFORMATION_RANGE, DEFORMATION_ACCEPTED)?;
+                let ev = cells.optional(c_ev, DEFORMATION_RANGE, DEFORMATION_ACCEPTED)?;
                 // The loading envelope: unloading and reloading up to the previous largest
                 // strain are left out; the curve goes on where reloading passes it.
                 if ea <= b.envelope {
@@ -512,8 +517,23 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
                 b.envelope = ea;
                 t.strain.push(ea);
                 t.q.push(q);
-                // Area strain ev = 1 - (1 - ea)(1 - el) gives el when only ev is measured.
-                let el = el.or_else(|| ev.map(|ev| 1.0 - (1.0 - ev) / (1.0 - ea)));
+                // Area strain ev = 1 - (1 - ea)(1 - el) gives el when only ev is measured,
+                // held to the same bound as a measured one.
+                let el = match (el, ev, c_ev) {
+                    (None, Some(ev), Some(cv)) => {
+                        let el = 1.0 - (1.0 - ev) / (1.0 - ea);
+                        if !(DEFORMATION_RANGE.0..=DEFORMATION_RANGE.1).contains(&el) {
+                            return Err(cells.err(
+                                cv,
+                                format!(
+                                    "with axial strain {ea} it gives a lateral strain {el}: accepted {DEFORMATION_ACCEPTED}"
+                                ),
+                            ));
+                        }
+                        Some(el)
+                    }
+                    _ => el,
+                };
                 match (el, t.lateral.as_mut()) {
                     (Some(el), Some(v)) if b.lateral_ok => v.push(el),
                     _ => b.lateral_ok = false,
@@ -569,6 +589,8 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::lab::triaxial::CurvePoint;
+    use crate::output::csv::triaxial_curve;
 
     fn read(text: &str) -> Result<Vec<Measured>> {
         read_from(text.as_bytes(), "m.csv")
@@ -631,6 +653,53 @@ mod tests {
         let m = message(&format!("{HEAD}{}", rows("t", 3)));
         assert!(
             m.contains("m.csv:2: column 1 (test)") && m.contains("3 point"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn regression_a_strongly_dilatant_triaxial_curve_csv_is_a_valid_campaign() {
+        // A dilatant specimen's sides move out: lateral and area strain far below -0.05, as
+        // in a triaxial run's own curve.csv after the peak.
+        let curve: Vec<CurvePoint> = (0..8)
+            .map(|i| {
+                let (ea, el) = (i as f64 * 2e-3, -0.04 * i as f64);
+                CurvePoint {
+                    axial_strain: ea,
+                    lateral_strain: el,
+                    volumetric_strain: 1.0 - (1.0 - ea) * (1.0 - el),
+                    sigma1: 2e6 + 1e6 * i as f64,
+                    sigma3: 2e6,
+                    broken_tension: 0,
+                    broken_shear: 0,
+                }
+            })
+            .collect();
+        assert!(curve[7].lateral_strain < -0.05 && curve[7].volumetric_strain < -0.05);
+        let text = triaxial_curve("dilatant", "triaxial", 2.0, &curve);
+        let m = read(&text).unwrap();
+        let Measured::Curve(t) = &m[0] else { panic!() };
+        let lateral = t.lateral.as_ref().unwrap();
+        assert_eq!(lateral[7], curve[7].lateral_strain);
+    }
+
+    #[test]
+    fn a_lateral_or_volumetric_strain_outside_minus_one_to_one_is_refused() {
+        let head = "test,kind,confining_mpa,axial_strain,deviatoric_mpa,lateral_strain\n";
+        let ok = "t,triaxial,2,0.001,1,-0.5\n";
+        let m = message(&format!("{head}{ok}t,triaxial,2,0.002,1,-1\n"));
+        assert!(m.contains("m.csv:3: column 6 (lateral_strain)"), "{m}");
+        assert!(m.contains("(-1, 1)"), "{m}");
+        let m = message(&format!("{head}{ok}t,triaxial,2,0.002,1,1.5\n"));
+        assert!(m.contains("m.csv:3: column 6 (lateral_strain)"), "{m}");
+        // Per cent for a fraction, the mistake the bound is there to catch.
+        let head = "test,kind,confining_mpa,axial_strain,deviatoric_mpa,volumetric_strain\n";
+        let m = message(&format!("{head}t,triaxial,2,0.001,1,-20\n"));
+        assert!(m.contains("m.csv:2: column 6 (volumetric_strain)"), "{m}");
+        // An area strain in range whose lateral strain is not: the dilation of a width doubled.
+        let m = message(&format!("{head}t,triaxial,2,0.4,1,-0.95\n"));
+        assert!(
+            m.contains("m.csv:2: column 6 (volumetric_strain)") && m.contains("lateral strain"),
             "{m}"
         );
     }
