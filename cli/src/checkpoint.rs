@@ -115,6 +115,55 @@ where
         .map_err(|e| CliError::Input(format!("checkpoint world state: {e}")))
 }
 
+/// A run that advances one step at a time and can be checkpointed between any two steps.
+pub trait Stepper {
+    /// What a step reports to the caller (progress, snapshots).
+    type Event;
+    /// Whether the run has ended.
+    fn done(&self) -> bool;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    /// One step; an error ends the run (an instability, with the state so far still valid).
+    fn tick(&mut self, events: &mut impl FnMut(Self::Event)) -> Result<()>;
+}
+
+/// How [`advance`] left a run.
+#[derive(Debug)]
+pub enum Stint {
+    /// The run reached its end.
+    Finished,
+    /// Ctrl-C: a checkpoint was written after the last step.
+    Interrupted,
+    /// A step failed (the run's own error, e.g. [`CliError::Unstable`]); no checkpoint was
+    /// written after it.
+    Failed(CliError),
+}
+
+/// Steps `run` to its end, checkpointing with `save` every `every` steps (0: never) and when
+/// Ctrl-C is pressed, which ends the stint. An error of `save` itself is returned as such.
+pub fn advance<T: Stepper>(
+    run: &mut T,
+    every: u64,
+    events: &mut impl FnMut(T::Event),
+    mut save: impl FnMut(&T) -> Result<()>,
+) -> Result<Stint> {
+    loop {
+        if run.done() {
+            return Ok(Stint::Finished);
+        }
+        if let Err(e) = run.tick(events) {
+            return Ok(Stint::Failed(e));
+        }
+        if every > 0 && run.steps() % every == 0 {
+            save(run)?;
+        }
+        if crate::interrupt::requested() {
+            save(run)?;
+            return Ok(Stint::Interrupted);
+        }
+    }
+}
+
 /// FNV-1a, 64 bits: enough to tell a damaged file from a good one (not a defence against
 /// forgery, which a local checkpoint does not need).
 fn fnv64(bytes: &[u8]) -> u64 {
@@ -130,7 +179,13 @@ pub fn path(dir: &Path) -> PathBuf {
 
 /// The file bytes of a checkpoint.
 pub fn to_bytes(c: &Checkpoint) -> Result<Vec<u8>> {
-    let payload = encode(c)?;
+    seal(c)
+}
+
+/// Any checkpointed value in the file layout (magic, format, payload, checksum), for a command
+/// that keeps more than one [`Checkpoint`] (a sweep keeps one part per value).
+pub fn seal<T: Serialize + ?Sized>(v: &T) -> Result<Vec<u8>> {
+    let payload = encode(v)?;
     let mut out = Vec::with_capacity(payload.len() + 20);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT.to_le_bytes());
@@ -141,6 +196,11 @@ pub fn to_bytes(c: &Checkpoint) -> Result<Vec<u8>> {
 
 /// Parses checkpoint file bytes; `origin` names the file in errors.
 pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Checkpoint> {
+    unseal(bytes, origin)
+}
+
+/// Reads back what [`seal`] wrote: a damaged, foreign or newer file is bad input (exit 2).
+pub fn unseal<T: DeserializeOwned>(bytes: &[u8], origin: &str) -> Result<T> {
     let bad = |why: &str| CliError::Input(format!("{origin}: {why}"));
     if bytes.len() < MAGIC.len() + 12 || &bytes[..MAGIC.len()] != MAGIC {
         return Err(bad("not a dem checkpoint (wrong magic bytes)"));
@@ -163,6 +223,29 @@ pub fn write(dir: &Path, c: &Checkpoint) -> Result<()> {
     atomic::write(&path(dir), &to_bytes(c)?)
 }
 
+/// Writes a part `name` of a run's checkpoint into `dir` atomically, sealed with [`seal`].
+pub fn write_part<T: Serialize + ?Sized>(dir: &Path, name: &str, v: &T) -> Result<()> {
+    atomic::write(&dir.join(name), &seal(v)?)
+}
+
+/// Reads the part `name` of a run's checkpoint in `dir`; `None` when there is none (yet).
+pub fn read_part<T: DeserializeOwned>(dir: &Path, name: &str) -> Result<Option<T>> {
+    let p = dir.join(name);
+    match std::fs::read(&p) {
+        Ok(b) => unseal(&b, &p.display().to_string()).map(Some),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(CliError::Input(format!("cannot read {}: {e}", p.display()))),
+    }
+}
+
+/// Removes a part written by [`write_part`], if there is one.
+pub fn remove_part(dir: &Path, name: &str) -> Result<()> {
+    match std::fs::remove_file(dir.join(name)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
 /// Reads the checkpoint of the run in `dir`; a missing folder or file is bad input (exit 2).
 pub fn read(dir: &Path) -> Result<Checkpoint> {
     if !dir.is_dir() {
@@ -176,12 +259,13 @@ pub fn read(dir: &Path) -> Result<Checkpoint> {
     let bytes = match std::fs::read(&p) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            let done = dir.join("summary.json").is_file()
-                && std::fs::read_to_string(dir.join("summary.json"))
-                    .is_ok_and(|s| s.contains("\"complete\": true"));
-            return Err(CliError::Input(if done {
+            // A run's summary.json, a sweep's sweep.json.
+            let done = ["summary.json", "sweep.json"].into_iter().find(|f| {
+                std::fs::read_to_string(dir.join(f)).is_ok_and(|s| s.contains("\"complete\": true"))
+            });
+            return Err(CliError::Input(if let Some(f) = done {
                 format!(
-                    "{} holds a complete run (summary.json says \"complete\": true): nothing to resume",
+                    "{} holds a complete run ({f} says \"complete\": true): nothing to resume",
                     dir.display()
                 )
             } else {
@@ -198,10 +282,7 @@ pub fn read(dir: &Path) -> Result<Checkpoint> {
 
 /// Removes the checkpoint once the run is complete (its outputs then say all there is).
 pub fn remove(dir: &Path) -> Result<()> {
-    match std::fs::remove_file(path(dir)) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e.into()),
-        _ => Ok(()),
-    }
+    remove_part(dir, FILE)
 }
 
 /// Removes temporary files that a kill during an atomic write left in `dir` (never a real

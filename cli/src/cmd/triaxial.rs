@@ -6,7 +6,7 @@
 //! exact step and writes the same bytes as a run never stopped, `wall_seconds` apart.
 
 use crate::args::{create_dir, output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
-use crate::checkpoint::{self, Checkpoint};
+use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
     summarise, Controls, DriverState, Event, Test, TriaxialConfig, TriaxialResult,
@@ -300,25 +300,13 @@ fn drive<R: Real>(
             }
         }
     };
-    let every = job.checkpoint_every;
-    let outcome = loop {
-        if t.done() {
-            break Ok(());
-        }
-        if let Err(e) = t.tick(&mut events) {
-            break Err(e);
-        }
-        if every > 0 && t.steps() % every == 0 {
-            save(dir, job, &t, started)?;
-        }
-        if crate::interrupt::requested() {
-            save(dir, job, &t, started)?;
-            break Err(CliError::Interrupted(format!(
-                "interrupted at step {}: checkpoint written; continue with `dem-cli resume {}`",
-                t.steps(),
-                dir.display()
-            )));
-        }
+    let stint = checkpoint::advance(&mut t, job.checkpoint_every, &mut events, |t| {
+        save(dir, job, t, started)
+    })?;
+    let outcome = match stint {
+        Stint::Finished => Ok(()),
+        Stint::Failed(e) => Err(e),
+        Stint::Interrupted => Err(interrupted(t.steps(), dir)),
     };
     if let Some(e) = failed {
         return Err(e);
@@ -350,6 +338,14 @@ fn drive<R: Real>(
     }
     outcome?;
     print_summary(dir, job, &summary)
+}
+
+/// The error of a run stopped by Ctrl-C at `step`, its checkpoint written in `dir`.
+fn interrupted(step: u64, dir: &Path) -> CliError {
+    CliError::Interrupted(format!(
+        "interrupted at step {step}: checkpoint written; continue with `dem-cli resume {}`",
+        dir.display()
+    ))
 }
 
 fn summary(

@@ -960,6 +960,19 @@ impl<R: Real> Test<R> {
     }
 }
 
+impl<R: Real> crate::checkpoint::Stepper for Test<R> {
+    type Event = Event;
+    fn done(&self) -> bool {
+        Test::done(self)
+    }
+    fn steps(&self) -> u64 {
+        Test::steps(self)
+    }
+    fn tick(&mut self, events: &mut impl FnMut(Event)) -> Result<()> {
+        Test::tick(self, events)
+    }
+}
+
 /// Runs the test; `progress(strain, max_strain, q)` is called at every curve point.
 pub fn run<R: Real>(
     spec: &Specimen,
