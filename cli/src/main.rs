@@ -24,7 +24,7 @@ enum Command {
     Triaxial(dem_cli::cmd::triaxial::TriaxialArgs),
     /// Unconfined compression (UCS): the triaxial test at 0 MPa.
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
-    /// Continue a checkpointed run (triaxial, uniaxial) in its output folder.
+    /// Continue a checkpointed run (triaxial, uniaxial, sweep) in its output folder.
     Resume(dem_cli::cmd::resume::ResumeArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(dem_cli::cmd::compare::CompareArgs),

@@ -1,7 +1,8 @@
-//! Reliability of the run commands, through the binary: a run killed with SIGKILL or stopped by
-//! Ctrl-C resumes to the same bytes as a run never stopped; an unstable time step stops with
-//! exit code 3 and writes no NaN; the same command and seed give the same bytes on 1, 2 and 4
-//! threads; `resume` refuses what it cannot resume with exit code 2.
+//! Reliability of the run commands, through the binary: a run or a sweep killed with SIGKILL or
+//! stopped by Ctrl-C resumes to the same bytes as one never stopped; an unstable time step
+//! stops with exit code 3 and writes no NaN, and a sweep value that goes unstable leaves the
+//! others' curves as they are alone; the same command and seed give the same bytes on 1, 2 and
+//! 4 threads; `resume` refuses what it cannot resume with exit code 2.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -20,33 +21,42 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// A coarse specimen (Rmin 1.2 mm, about 800 disks), packed once by the binary.
+/// A coarse specimen packed by the binary (seed 3) at Rmin `rmin` mm, in scratch folder `name`.
+fn pack(name: &str, rmin: &str) -> PathBuf {
+    let d = scratch(name);
+    let p = d.join("coarse.txt");
+    let out = bin()
+        .args([
+            "pack",
+            "--rmin",
+            rmin,
+            "--threads",
+            "1",
+            "--seed",
+            "3",
+            "--out",
+        ])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    p
+}
+
+/// A coarse specimen (Rmin 1.2 mm, about 800 disks), packed once.
 fn specimen() -> &'static Path {
     static SPEC: OnceLock<PathBuf> = OnceLock::new();
-    SPEC.get_or_init(|| {
-        let d = scratch("specimen");
-        let p = d.join("coarse.txt");
-        let out = bin()
-            .args([
-                "pack",
-                "--rmin",
-                "1.2",
-                "--threads",
-                "1",
-                "--seed",
-                "3",
-                "--out",
-            ])
-            .arg(&p)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        p
-    })
+    SPEC.get_or_init(|| pack("specimen", "1.2"))
+}
+
+/// A coarser one for the sweeps (Rmin 1.5 mm, about 530 disks), packed once.
+fn sweep_specimen() -> &'static Path {
+    static SPEC: OnceLock<PathBuf> = OnceLock::new();
+    SPEC.get_or_init(|| pack("sweep-specimen", "1.5"))
 }
 
 /// A UCS run long enough (about 16,000 steps) to be killed midway, checkpointing often.
@@ -84,11 +94,11 @@ fn run_to_end(args: &[String]) -> std::process::Output {
     out
 }
 
-/// summary.json with the fields that record time taken (and the thread count, which a
-/// determinism comparison across thread counts sets on purpose) removed.
-fn summary_without(dir: &Path, drop: &[&str]) -> String {
-    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
-    text.lines()
+/// A JSON output (summary.json, sweep.json) with the fields that record time taken (and the
+/// thread count, which a determinism comparison across thread counts sets on purpose) removed.
+fn json_without(bytes: &[u8], drop: &[&str]) -> String {
+    String::from_utf8_lossy(bytes)
+        .lines()
         .filter(|l| {
             !drop
                 .iter()
@@ -98,13 +108,12 @@ fn summary_without(dir: &Path, drop: &[&str]) -> String {
         .join("\n")
 }
 
-/// Every output file of a run folder except summary.json, by name, with its bytes.
+/// Every output file of a run folder, by name, with its bytes.
 fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
         .unwrap()
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n != "summary.json")
         .map(|n| {
             let b = std::fs::read(dir.join(&n)).unwrap();
             (n, b)
@@ -114,24 +123,35 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     v
 }
 
+/// The same files with the same bytes, the JSON outputs' `drop` fields apart.
 fn assert_same_run(a: &Path, b: &Path, drop: &[&str]) {
     let (oa, ob) = (outputs(a), outputs(b));
     let names = |o: &[(String, Vec<u8>)]| o.iter().map(|x| x.0.clone()).collect::<Vec<_>>();
     assert_eq!(names(&oa), names(&ob), "the folders hold different files");
     for ((n, x), (_, y)) in oa.iter().zip(&ob) {
+        let same = if n.ends_with(".json") {
+            json_without(x, drop) == json_without(y, drop)
+        } else {
+            x == y
+        };
         assert!(
-            x == y,
+            same,
             "{n} differs between {} and {}",
             a.display(),
             b.display()
         );
     }
-    assert_eq!(summary_without(a, drop), summary_without(b, drop));
 }
 
 /// Waits until `dir`'s checkpoint has been replaced `times` times after the first one (each
 /// atomic write is a new file), or the child ends.
 fn wait_for_checkpoints(child: &mut Child, dir: &Path, times: usize) {
+    wait_for_file(child, &dir.join("checkpoint.bin"), times)
+}
+
+/// Waits until `file` has been replaced `times` times after its first version, or the child
+/// ends.
+fn wait_for_file(child: &mut Child, file: &Path, times: usize) {
     use std::os::unix::fs::MetadataExt;
     let start = Instant::now();
     let mut seen = Vec::new();
@@ -140,7 +160,7 @@ fn wait_for_checkpoints(child: &mut Child, dir: &Path, times: usize) {
             child.try_wait().unwrap().is_none(),
             "the run ended before it could be interrupted"
         );
-        if let Ok(m) = std::fs::metadata(dir.join("checkpoint.bin")) {
+        if let Ok(m) = std::fs::metadata(file) {
             if seen.last() != Some(&m.ino()) {
                 seen.push(m.ino());
             }
@@ -404,5 +424,187 @@ fn resume_refuses_what_it_cannot_resume_with_exit_2() {
     refused(&["resume", good.to_str().unwrap()], &["damaged"]);
     std::fs::write(good.join("checkpoint.bin"), &bytes[..bytes.len() - 100]).unwrap();
     refused(&["resume", good.to_str().unwrap()], &["damaged"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A sweep of three bond strengths, long enough (about 9,000 steps a value) to be stopped
+/// midway, each value checkpointing often.
+fn sweep_args(out: &Path, threads: &str) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "sweep",
+        "--param",
+        "pb_ten=3,4,5",
+        "--confining",
+        "1",
+        "--strain-rate",
+        "0.5",
+        "--max-strain",
+        "0.01",
+        "--checkpoint-every",
+        "2000",
+        "--threads",
+        threads,
+        "--specimen",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    a.push(sweep_specimen().display().to_string());
+    a.push("--out".into());
+    a.push(out.display().to_string());
+    a
+}
+
+/// A sweep run to its end, once: the reference the interrupted sweeps must reproduce.
+fn whole_sweep() -> &'static Path {
+    static WHOLE: OnceLock<PathBuf> = OnceLock::new();
+    WHOLE.get_or_init(|| {
+        let d = scratch("sweep-whole").join("whole");
+        run_to_end(&sweep_args(&d, "2"));
+        for f in ["checkpoint.bin", "checkpoint-value-0.bin"] {
+            assert!(!d.join(f).exists(), "a complete sweep keeps no {f}");
+        }
+        d
+    })
+}
+
+#[test]
+fn a_sweep_killed_with_sigkill_resumes_to_the_same_bytes() {
+    let d = scratch("sweep-sigkill");
+    let killed = d.join("killed");
+    let mut child = bin()
+        .args(sweep_args(&killed, "2"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The first value past its second checkpoint, and some way after it.
+    wait_for_file(&mut child, &killed.join("checkpoint-value-0.bin"), 2);
+    std::thread::sleep(Duration::from_millis(60));
+    child.kill().unwrap(); // SIGKILL
+    assert!(!child.wait().unwrap().success(), "killed, not finished");
+    assert!(!killed.join("sweep.json").exists(), "killed before its end");
+
+    // A damaged value part is refused before anything runs (bad-input row R06).
+    let damaged = d.join("damaged");
+    std::fs::create_dir_all(&damaged).unwrap();
+    for e in std::fs::read_dir(&killed).unwrap().flatten() {
+        std::fs::copy(e.path(), damaged.join(e.file_name())).unwrap();
+    }
+    let part = damaged.join("checkpoint-value-0.bin");
+    let mut bytes = std::fs::read(&part).unwrap();
+    let k = bytes.len() / 2;
+    bytes[k] ^= 0x40;
+    std::fs::write(&part, &bytes).unwrap();
+    refused(
+        &["resume", damaged.to_str().unwrap()],
+        &["checkpoint-value-0.bin", "damaged"],
+    );
+    assert!(
+        !damaged.join("sweep.json").exists(),
+        "refused, so no output"
+    );
+
+    let out = bin().arg("resume").arg(&killed).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("resuming sweep"));
+    assert_same_run(whole_sweep(), &killed, &[]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn ctrl_c_stops_a_sweep_with_130_and_marks_it_incomplete() {
+    let d = scratch("sweep-sigint");
+    let stopped = d.join("stopped");
+    let mut child = bin()
+        .args(sweep_args(&stopped, "1"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_file(&mut child, &stopped.join("checkpoint-value-0.bin"), 1);
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("interrupted with"), "{err}");
+    assert!(err.contains("dem-cli resume"), "{err}");
+    assert!(stopped.join("checkpoint.bin").exists());
+    let s = std::fs::read_to_string(stopped.join("sweep.json")).unwrap();
+    assert!(s.contains("\"complete\": false"), "{s}");
+    assert!(s.contains("\"stop_reason\": \"interrupted\""), "{s}");
+
+    let out = bin().arg("resume").arg(&stopped).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Run on 1 thread, compared with the reference on 2: only the recorded count differs.
+    assert_same_run(whole_sweep(), &stopped, &["threads"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_sweep_value_that_goes_unstable_keeps_the_others_and_exits_3() {
+    let d = scratch("sweep-unstable");
+    // emod 0.5 MPa gives wall contacts too soft to hold the disks against 1 MPa: they pass
+    // through the walls during consolidation. emod 1000 is the calibrated material.
+    let args = |param: &str, out: &Path| -> Vec<String> {
+        let mut a: Vec<String> = ["sweep", "--param", param, "--confining", "1"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for x in [
+            "--strain-rate",
+            "0.5",
+            "--max-strain",
+            "0.005",
+            "--threads",
+            "2",
+        ] {
+            a.push(x.into());
+        }
+        a.push("--specimen".into());
+        a.push(sweep_specimen().display().to_string());
+        a.push("--out".into());
+        a.push(out.display().to_string());
+        a
+    };
+    let mixed = d.join("mixed");
+    let o = bin().args(args("emod=1000,0.5", &mixed)).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    let line = err.lines().find(|l| l.starts_with("error")).unwrap();
+    for m in ["emod=0.5", "unstable at step", "escaped"] {
+        assert!(line.contains(m), "{line:?} should mention {m:?}");
+    }
+    for f in ["sweep.json", "sweep.csv", "curves.csv"] {
+        assert_no_nan(&mixed.join(f));
+    }
+    let s = std::fs::read_to_string(mixed.join("sweep.json")).unwrap();
+    assert!(s.contains("\"complete\": false") && s.contains("\"stop_reason\": \"unstable\""));
+    assert!(!mixed.join("checkpoint.bin").exists(), "nothing to resume");
+    // The stable value's curve is the one it has alone.
+    let alone = d.join("alone");
+    run_to_end(&args("emod=1000", &alone));
+    let rows = |dir: &Path| -> Vec<String> {
+        std::fs::read_to_string(dir.join("curves.csv"))
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with("emod=1000,"))
+            .map(String::from)
+            .collect()
+    };
+    assert!(rows(&alone).len() >= 10);
+    assert_eq!(rows(&mixed), rows(&alone));
     let _ = std::fs::remove_dir_all(&d);
 }

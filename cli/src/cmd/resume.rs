@@ -20,6 +20,7 @@ pub fn run(a: &ResumeArgs) -> Result<()> {
     let c = checkpoint::read(&a.dir)?;
     match c.command.as_str() {
         "triaxial" | "uniaxial" => super::triaxial::resume(&a.dir, c),
+        "sweep" => super::sweep::resume(&a.dir, c),
         other => Err(CliError::Input(format!(
             "{}: checkpoint of command {other:?}, which this dem-cli cannot resume",
             checkpoint::path(&a.dir).display()

@@ -1,17 +1,29 @@
 //! `dem-cli sweep`: one micro-parameter over several values, the same test for each (in
-//! parallel), the curves overlaid and peak q, modulus and strain at peak tabulated against it.
+//! parallel), the curves overlaid and peak q, modulus and strain at peak tabulated against it;
+//! and its `dem-cli resume`.
+//!
+//! The sweep is checkpointed into its output folder: `checkpoint.bin` holds the job (every
+//! value's model, the settings, the specimen itself), and each value has its own part,
+//! `checkpoint-value-K.bin`, holding its running test (world and driver, as a triaxial run's
+//! checkpoint) or, once it has finished, its curve. Values are independent, so any mix of
+//! parts a kill leaves is a state to resume from; a resumed sweep writes the same bytes as one
+//! never stopped. A value that goes unstable is kept as far as it is valid and does not stop
+//! the others; the sweep then exits with code 3.
 
-use crate::args::{create_dir, output_dir, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{create_dir, output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
 use crate::cmd::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
-use crate::compare::{run_test, RunSettings};
 use crate::error::{CliError, Result};
-use crate::lab::triaxial::{summarise, CurveSummary, TriaxialResult};
+use crate::lab::triaxial::{summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig};
+use crate::model::Model;
 use crate::output::{atomic, csv, plot};
+use crate::specimen::Specimen;
+use dem_core::Real;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Most values in one sweep.
 pub const MAX_VALUES: usize = 32;
@@ -51,6 +63,10 @@ pub struct SweepArgs {
     /// The specimen, loaded or packed (one for every value).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
+    /// Checkpoints (each value's, every STEPS of its own steps) and the time step's safety
+    /// factor.
+    #[command(flatten)]
+    pub control: ControlArgs,
 }
 
 /// One row of the sweep table.
@@ -79,7 +95,13 @@ pub struct SweepReport {
     pub param: String,
     /// Confining stress, MPa.
     pub confining_mpa: f64,
-    /// One row per value, in the order given.
+    /// Whether every value ran to its end: false when a value went unstable (its row and
+    /// curve end where it did) or the sweep was interrupted (then only the values begun have
+    /// rows).
+    pub complete: bool,
+    /// `complete`, or which values end early, why, and what to do.
+    pub status: String,
+    /// One row per value (begun), in the order given.
     pub rows: Vec<SweepRow>,
     /// Settings and the base model.
     pub settings: serde_json::Value,
@@ -110,16 +132,62 @@ pub fn parse_param(s: &str) -> Result<(Vec<String>, Vec<f64>)> {
     Ok((names, vs))
 }
 
-fn row(value: f64, s: &CurveSummary, r: &TriaxialResult) -> SweepRow {
-    SweepRow {
-        value,
-        peak_deviatoric_mpa: s.peak_q / 1e6,
-        axial_strain_at_peak: s.strain_at_peak,
-        youngs_modulus_mpa: s.youngs_modulus / 1e6,
-        poisson_ratio: s.poisson_ratio,
-        residual_deviatoric_mpa: s.residual_q / 1e6,
-        stop_reason: r.stop_reason.to_string(),
-    }
+/// Everything a sweep needs, saved in its checkpoint so that `resume` needs nothing else.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Job {
+    /// The parameter name(s), `+`-joined.
+    label: String,
+    /// `triaxial` or `uniaxial`.
+    kind: String,
+    confining_mpa: f64,
+    values: Vec<f64>,
+    /// The model of each value.
+    models: Vec<Model>,
+    base: Model,
+    /// The test of every value (one thread each).
+    cfg: TriaxialConfig,
+    controls: Controls,
+    /// Values run at a time.
+    threads: usize,
+    /// `f32` or `f64`.
+    precision: String,
+    json: bool,
+    /// The specimen file's text (exact: it round-trips bit for bit).
+    specimen: String,
+    checkpoint_every: u64,
+}
+
+/// A value's test once it has ended: what the outputs are made of.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Finished {
+    curve: Vec<CurvePoint>,
+    stop_reason: String,
+    /// The instability's message, when the value went unstable.
+    unstable: Option<String>,
+}
+
+/// A value's part of the checkpoint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+enum Progress {
+    /// Its test, running: the world and the driver, as a triaxial run checkpoints them.
+    Running(Checkpoint),
+    /// Its test has ended.
+    Finished(Finished),
+}
+
+/// Where a value's test stands after this invocation.
+enum Outcome {
+    /// Ended (to a stop rule, or unstable).
+    Done(Finished),
+    /// Stopped by Ctrl-C (its part checkpointed); the curve so far.
+    Interrupted(Finished),
+    /// Not begun before Ctrl-C.
+    NotStarted,
+}
+
+/// The checkpoint part of value `k`.
+fn part(k: usize) -> String {
+    format!("checkpoint-value-{k}.bin")
 }
 
 /// Runs the sweep.
@@ -129,6 +197,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         return Err(CliError::bad("--confining (MPa)", a.confining, "[0, 1000]"));
     }
     a.run.validate()?;
+    a.control.validate()?;
     let base = a.model.resolve()?;
     let (names, values) = parse_param(&a.param)?;
     let mut models = Vec::new();
@@ -143,54 +212,271 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     let label = names.join("+");
     let dir = output_dir(a.out.as_ref(), &format!("sweep-{label}"))?;
     let (spec, _) = a.specimen.obtain(&base, &a.run)?;
-    let settings = RunSettings {
-        strain_rate: a.strain_rate,
-        output_every: a.output_every,
-        precision: a.run.precision,
-        seed: a.run.seed,
+    let job = Job {
+        kind: if a.confining == 0.0 {
+            "uniaxial"
+        } else {
+            "triaxial"
+        }
+        .to_string(),
+        label,
+        confining_mpa: a.confining,
+        values,
+        models,
+        base,
+        cfg: TriaxialConfig {
+            confining: a.confining * 1e6,
+            strain_rate: a.strain_rate,
+            max_strain: a.max_strain,
+            output_every: a.output_every,
+            threads: 1,
+            seed: a.run.seed,
+            snapshots: 0,
+        },
+        controls: Controls {
+            dt_safety: a.control.dt_safety,
+            ..Controls::default()
+        },
+        threads: a.run.threads,
+        precision: a.run.precision.name().to_string(),
+        json: a.json,
+        specimen: spec.to_text(),
+        checkpoint_every: a.control.checkpoint_every,
     };
-    let pool = crate::args::thread_pool(a.run.threads)?;
+    // Every value's test is built before the folder appears, so that what a test refuses (a
+    // specimen of the wrong shape, a world beyond the memory) is refused before any output.
+    for m in &job.models {
+        match job.precision.as_str() {
+            "f32" => drop(Test::<f32>::new(&spec, m, &job.cfg, job.controls)?),
+            _ => drop(Test::<f64>::new(&spec, m, &job.cfg, job.controls)?),
+        }
+    }
+    create_dir(&dir)?;
+    checkpoint::write(
+        &dir,
+        &Checkpoint {
+            command: "sweep".into(),
+            step: 0,
+            config: checkpoint::encode(&job)?,
+            world: Vec::new(),
+            driver: Vec::new(),
+        },
+    )?;
     eprintln!(
-        "sweeping {label} over {} value(s), {} at a time",
-        values.len(),
-        a.run.threads.min(values.len())
+        "sweeping {} over {} value(s), {} at a time",
+        job.label,
+        job.values.len(),
+        job.threads.min(job.values.len())
     );
-    let confining = a.confining * 1e6;
-    let results: Vec<TriaxialResult> = pool.install(|| {
-        models
-            .par_iter()
-            .map(|m| run_test(&spec, m, &settings, confining, a.max_strain, true))
+    execute(&dir, &job, &spec, true)
+}
+
+/// Continues the sweep checkpointed in `dir` (called by `dem-cli resume`).
+pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
+    let job: Job = checkpoint::decode(&c.config, "configuration")?;
+    let spec = Specimen::parse(&job.specimen, "the checkpoint's specimen")?;
+    checkpoint::clean_temporaries(dir)?;
+    // Every part is read (and its checksum checked) before any value runs.
+    let mut prior = Vec::with_capacity(job.values.len());
+    for k in 0..job.values.len() {
+        prior.push(checkpoint::read_part::<Progress>(dir, &part(k))?);
+    }
+    let done = prior
+        .iter()
+        .filter(|p| matches!(p, Some(Progress::Finished(_))))
+        .count();
+    eprintln!(
+        "resuming sweep of {} in {}: {done} of {} value(s) finished",
+        job.label,
+        dir.display(),
+        job.values.len()
+    );
+    execute(dir, &job, &spec, false)
+}
+
+fn execute(dir: &Path, job: &Job, spec: &Specimen, fresh: bool) -> Result<()> {
+    crate::interrupt::install();
+    let pool = crate::args::thread_pool(job.threads)?;
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        (0..job.values.len())
+            .into_par_iter()
+            .map(|k| match job.precision.as_str() {
+                "f32" => value::<f32>(dir, job, spec, k, fresh),
+                _ => value::<f64>(dir, job, spec, k, fresh),
+            })
             .collect::<Result<Vec<_>>>()
     })?;
-    let rows: Vec<SweepRow> = values
+    let interrupted = outcomes
         .iter()
-        .zip(&results)
-        .map(|(&v, r)| row(v, &summarise(&r.curve), r))
-        .collect();
-    let kind = if a.confining == 0.0 {
-        "uniaxial"
+        .filter(|o| !matches!(o, Outcome::Done(_)))
+        .count();
+    let mut rows = Vec::new();
+    let mut curves = Vec::new();
+    let mut unstable = Vec::new();
+    for (k, o) in outcomes.iter().enumerate() {
+        let f = match o {
+            Outcome::Done(f) | Outcome::Interrupted(f) => f,
+            Outcome::NotStarted => continue,
+        };
+        let v = job.values[k];
+        if let Some(m) = &f.unstable {
+            unstable.push(format!("{}={v}: {m}", job.label));
+        }
+        rows.push(row(v, f));
+        curves.push((v, f.curve.as_slice()));
+    }
+    let n = job.values.len();
+    let (complete, status) = if interrupted > 0 {
+        (
+            false,
+            format!(
+                "interrupted with {} of {n} value(s) finished; continue with `dem-cli resume {}`",
+                n - interrupted,
+                dir.display()
+            ),
+        )
+    } else if !unstable.is_empty() {
+        (
+            false,
+            format!(
+                "{} of {n} value(s) went unstable (their rows and curves end there): {}",
+                unstable.len(),
+                unstable.join(" | ")
+            ),
+        )
     } else {
-        "triaxial"
+        (true, "complete".to_string())
     };
+    let report = write_outputs(dir, job, spec, rows, &curves, complete, status.clone())?;
+    if interrupted > 0 {
+        return Err(CliError::Interrupted(status));
+    }
+    // Ended, to a stop rule or unstable, every value: nothing is left to resume.
+    for k in 0..n {
+        checkpoint::remove_part(dir, &part(k))?;
+    }
+    checkpoint::remove(dir)?;
+    print_table(dir, job, &report)?;
+    if !unstable.is_empty() {
+        return Err(CliError::Unstable(status));
+    }
+    Ok(())
+}
+
+/// Runs (or resumes, or reads back) value `k`'s test to its end or to Ctrl-C.
+fn value<R: Real>(
+    dir: &Path,
+    job: &Job,
+    spec: &Specimen,
+    k: usize,
+    fresh: bool,
+) -> Result<Outcome> {
+    let model = &job.models[k];
+    let prior = if fresh {
+        None
+    } else {
+        checkpoint::read_part::<Progress>(dir, &part(k))?
+    };
+    let mut t = match prior {
+        Some(Progress::Finished(f)) => return Ok(Outcome::Done(f)),
+        Some(Progress::Running(c)) => {
+            let st: DriverState = checkpoint::decode(&c.driver, "driver state")?;
+            Test::<R>::resume(spec, model, &job.cfg, job.controls, &c.world, st)?
+        }
+        None => {
+            if crate::interrupt::requested() {
+                return Ok(Outcome::NotStarted);
+            }
+            let t = Test::<R>::new(spec, model, &job.cfg, job.controls)?;
+            save(dir, k, &t)?;
+            t
+        }
+    };
+    let stint = checkpoint::advance(&mut t, job.checkpoint_every, &mut |_| {}, |t| {
+        save(dir, k, t)
+    })?;
+    let r = t.result();
+    let mut f = Finished {
+        curve: r.curve,
+        stop_reason: r.stop_reason.to_string(),
+        unstable: None,
+    };
+    match stint {
+        Stint::Interrupted => return Ok(Outcome::Interrupted(f)),
+        Stint::Finished => {}
+        Stint::Failed(CliError::Unstable(m)) => f.unstable = Some(m),
+        Stint::Failed(e) => return Err(e),
+    }
+    checkpoint::write_part(dir, &part(k), &Progress::Finished(f.clone()))?;
+    eprintln!(
+        "  {}={}: {}",
+        job.label,
+        job.values[k],
+        match &f.unstable {
+            None => format!("peak q {:.3} MPa", summarise(&f.curve).peak_q / 1e6),
+            Some(_) => "unstable (the curve ends there)".to_string(),
+        }
+    );
+    Ok(Outcome::Done(f))
+}
+
+/// Writes value `k`'s running test into its checkpoint part.
+fn save<R: Real>(dir: &Path, k: usize, t: &Test<R>) -> Result<()> {
+    let c = Checkpoint {
+        command: "sweep-value".into(),
+        step: t.steps(),
+        config: checkpoint::encode(&k)?,
+        world: checkpoint::world_bytes(t.world())?,
+        driver: checkpoint::encode(t.state())?,
+    };
+    checkpoint::write_part(dir, &part(k), &Progress::Running(c))
+}
+
+fn row(value: f64, f: &Finished) -> SweepRow {
+    let s = summarise(&f.curve);
+    SweepRow {
+        value,
+        peak_deviatoric_mpa: s.peak_q / 1e6,
+        axial_strain_at_peak: s.strain_at_peak,
+        youngs_modulus_mpa: s.youngs_modulus / 1e6,
+        poisson_ratio: s.poisson_ratio,
+        residual_deviatoric_mpa: s.residual_q / 1e6,
+        stop_reason: f.stop_reason.clone(),
+    }
+}
+
+/// The table, the curves as a campaign (so any value can be compared with `compare`), and the
+/// two figures.
+fn write_outputs(
+    dir: &Path,
+    job: &Job,
+    spec: &Specimen,
+    rows: Vec<SweepRow>,
+    curves: &[(f64, &[CurvePoint])],
+    complete: bool,
+    status: String,
+) -> Result<SweepReport> {
+    let (label, kind) = (&job.label, job.kind.as_str());
     let report = SweepReport {
         param: label.clone(),
-        confining_mpa: a.confining,
+        confining_mpa: job.confining_mpa,
+        complete,
+        status,
         rows,
         settings: serde_json::json!({
             "test": kind,
-            "strain_rate_per_s": a.strain_rate,
-            "max_strain": a.max_strain,
-            "output_every": a.output_every,
-            "precision": a.run.precision.name(),
-            "threads": a.run.threads,
-            "seed": a.run.seed,
+            "strain_rate_per_s": job.cfg.strain_rate,
+            "max_strain": job.cfg.max_strain,
+            "output_every": job.cfg.output_every,
+            "dt_safety": job.controls.dt_safety,
+            "precision": job.precision,
+            "threads": job.threads,
+            "seed": job.cfg.seed,
             "particles": spec.disks.len(),
             "porosity": spec.porosity,
-            "base_model": base,
+            "base_model": job.base,
         }),
     };
-    // The table, the curves as a campaign (so any value can be compared with `compare`), and
-    // the two figures.
     let mut table = format!(
         "{label},peak_deviatoric_mpa,axial_strain_at_peak,youngs_modulus_mpa,poisson_ratio,residual_deviatoric_mpa,stop_reason\n"
     );
@@ -207,61 +493,61 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             r.stop_reason
         );
     }
-    let mut curves = String::from(csv::TRIAXIAL_HEADER);
-    curves.push('\n');
-    for (&v, r) in values.iter().zip(&results) {
-        let text = csv::triaxial_curve(&format!("{label}={v}"), kind, a.confining, &r.curve);
-        curves.push_str(text.split_once('\n').map_or("", |x| x.1));
+    let mut text = String::from(csv::TRIAXIAL_HEADER);
+    text.push('\n');
+    for &(v, c) in curves {
+        let one = csv::triaxial_curve(&format!("{label}={v}"), kind, job.confining_mpa, c);
+        text.push_str(one.split_once('\n').map_or("", |x| x.1));
     }
     let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Other(e.to_string()))?;
-    let overlay = overlay_svg(&report, &values, &results, kind);
+    let overlay = overlay_svg(&report, curves, kind);
     let trend = trend_svg(&report, kind);
-    create_dir(&dir)?;
     atomic::write(&dir.join("sweep.csv"), table.as_bytes())?;
     atomic::write(&dir.join("sweep.json"), format!("{json}\n").as_bytes())?;
-    atomic::write(&dir.join("curves.csv"), curves.as_bytes())?;
+    atomic::write(&dir.join("curves.csv"), text.as_bytes())?;
     atomic::write(&dir.join("overlay.svg"), overlay.as_bytes())?;
     atomic::write(&dir.join("trend.svg"), trend.as_bytes())?;
-    if a.json {
+    Ok(report)
+}
+
+fn print_table(dir: &Path, job: &Job, report: &SweepReport) -> Result<()> {
+    if job.json {
+        let json =
+            serde_json::to_string_pretty(report).map_err(|e| CliError::Other(e.to_string()))?;
         println!("{json}");
-    } else {
+        return Ok(());
+    }
+    println!(
+        "{:>12} {:>12} {:>14} {:>10} {:>8} {:>14}",
+        job.label, "peak q MPa", "strain at peak", "E MPa", "nu", "residual MPa"
+    );
+    for r in &report.rows {
         println!(
-            "{:>12} {:>12} {:>14} {:>10} {:>8} {:>14}",
-            label, "peak q MPa", "strain at peak", "E MPa", "nu", "residual MPa"
-        );
-        for r in &report.rows {
-            println!(
-                "{:>12} {:>12.3} {:>14.5} {:>10.0} {:>8.3} {:>14.3}",
-                r.value,
-                r.peak_deviatoric_mpa,
-                r.axial_strain_at_peak,
-                r.youngs_modulus_mpa,
-                r.poisson_ratio,
-                r.residual_deviatoric_mpa
-            );
-        }
-        println!(
-            "wrote {}/{{sweep.csv, sweep.json, curves.csv, overlay.svg, trend.svg}}",
-            dir.display()
+            "{:>12} {:>12.3} {:>14.5} {:>10.0} {:>8.3} {:>14.3}",
+            r.value,
+            r.peak_deviatoric_mpa,
+            r.axial_strain_at_peak,
+            r.youngs_modulus_mpa,
+            r.poisson_ratio,
+            r.residual_deviatoric_mpa
         );
     }
+    println!(
+        "wrote {}/{{sweep.csv, sweep.json, curves.csv, overlay.svg, trend.svg}}",
+        dir.display()
+    );
     Ok(())
 }
 
 /// Every value's q curve on one chart.
-fn overlay_svg(r: &SweepReport, values: &[f64], results: &[TriaxialResult], kind: &str) -> String {
-    let pts: Vec<Vec<(f64, f64)>> = results
+fn overlay_svg(r: &SweepReport, curves: &[(f64, &[CurvePoint])], kind: &str) -> String {
+    let pts: Vec<Vec<(f64, f64)>> = curves
         .iter()
-        .map(|res| {
-            res.curve
-                .iter()
-                .map(|p| (p.axial_strain, p.q() / 1e6))
-                .collect()
-        })
+        .map(|(_, c)| c.iter().map(|p| (p.axial_strain, p.q() / 1e6)).collect())
         .collect();
-    let labels: Vec<String> = values
+    let labels: Vec<String> = curves
         .iter()
-        .map(|v| format!("{} = {v}", r.param))
+        .map(|(v, _)| format!("{} = {v}", r.param))
         .collect();
     let series: Vec<plot::Series> = pts
         .iter()
