@@ -154,7 +154,7 @@ pub fn advance<T: Stepper>(
         if let Err(e) = run.tick(events) {
             return Ok(Stint::Failed(e));
         }
-        if every > 0 && run.steps() % every == 0 {
+        if every > 0 && run.steps().is_multiple_of(every) {
             save(run)?;
         }
         if crate::interrupt::requested() {
