@@ -115,6 +115,55 @@ where
         .map_err(|e| CliError::Input(format!("checkpoint world state: {e}")))
 }
 
+/// A run that advances one step at a time and can be checkpointed between any two steps.
+pub trait Stepper {
+    /// What a step reports to the caller (progress, snapshots).
+    type Event;
+    /// Whether the run has ended.
+    fn done(&self) -> bool;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    /// One step; an error ends the run (an instability, with the state so far still valid).
+    fn tick(&mut self, events: &mut impl FnMut(Self::Event)) -> Result<()>;
+}
+
+/// How [`advance`] left a run.
+#[derive(Debug)]
+pub enum Stint {
+    /// The run reached its end.
+    Finished,
+    /// Ctrl-C: a checkpoint was written after the last step.
+    Interrupted,
+    /// A step failed (the run's own error, e.g. [`CliError::Unstable`]); no checkpoint was
+    /// written after it.
+    Failed(CliError),
+}
+
+/// Steps `run` to its end, checkpointing with `save` every `every` steps (0: never) and when
+/// Ctrl-C is pressed, which ends the stint. An error of `save` itself is returned as such.
+pub fn advance<T: Stepper>(
+    run: &mut T,
+    every: u64,
+    events: &mut impl FnMut(T::Event),
+    mut save: impl FnMut(&T) -> Result<()>,
+) -> Result<Stint> {
+    loop {
+        if run.done() {
+            return Ok(Stint::Finished);
+        }
+        if let Err(e) = run.tick(events) {
+            return Ok(Stint::Failed(e));
+        }
+        if every > 0 && run.steps().is_multiple_of(every) {
+            save(run)?;
+        }
+        if crate::interrupt::requested() {
+            save(run)?;
+            return Ok(Stint::Interrupted);
+        }
+    }
+}
+
 /// FNV-1a, 64 bits: enough to tell a damaged file from a good one (not a defence against
 /// forgery, which a local checkpoint does not need).
 pub fn fnv64(bytes: &[u8]) -> u64 {
@@ -130,7 +179,13 @@ pub fn path(dir: &Path) -> PathBuf {
 
 /// The file bytes of a checkpoint.
 pub fn to_bytes(c: &Checkpoint) -> Result<Vec<u8>> {
-    let payload = encode(c)?;
+    seal(c)
+}
+
+/// Any checkpointed value in the file layout (magic, format, payload, checksum), for a command
+/// that keeps more than one [`Checkpoint`] (a sweep keeps one part per value).
+pub fn seal<T: Serialize + ?Sized>(v: &T) -> Result<Vec<u8>> {
+    let payload = encode(v)?;
     let mut out = Vec::with_capacity(payload.len() + 20);
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT.to_le_bytes());
@@ -141,6 +196,11 @@ pub fn to_bytes(c: &Checkpoint) -> Result<Vec<u8>> {
 
 /// Parses checkpoint file bytes; `origin` names the file in errors.
 pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Checkpoint> {
+    unseal(bytes, origin)
+}
+
+/// Reads back what [`seal`] wrote: a damaged, foreign or newer file is bad input (exit 2).
+pub fn unseal<T: DeserializeOwned>(bytes: &[u8], origin: &str) -> Result<T> {
     let bad = |why: &str| CliError::Input(format!("{origin}: {why}"));
     if bytes.len() < MAGIC.len() + 12 || &bytes[..MAGIC.len()] != MAGIC {
         return Err(bad("not a dem checkpoint (wrong magic bytes)"));
@@ -163,6 +223,29 @@ pub fn write(dir: &Path, c: &Checkpoint) -> Result<()> {
     atomic::write(&path(dir), &to_bytes(c)?)
 }
 
+/// Writes a part `name` of a run's checkpoint into `dir` atomically, sealed with [`seal`].
+pub fn write_part<T: Serialize + ?Sized>(dir: &Path, name: &str, v: &T) -> Result<()> {
+    atomic::write(&dir.join(name), &seal(v)?)
+}
+
+/// Reads the part `name` of a run's checkpoint in `dir`; `None` when there is none (yet).
+pub fn read_part<T: DeserializeOwned>(dir: &Path, name: &str) -> Result<Option<T>> {
+    let p = dir.join(name);
+    match std::fs::read(&p) {
+        Ok(b) => unseal(&b, &p.display().to_string()).map(Some),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(CliError::Input(format!("cannot read {}: {e}", p.display()))),
+    }
+}
+
+/// Removes a part written by [`write_part`], if there is one.
+pub fn remove_part(dir: &Path, name: &str) -> Result<()> {
+    match std::fs::remove_file(dir.join(name)) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e.into()),
+        _ => Ok(()),
+    }
+}
+
 /// Reads the checkpoint of the run in `dir`; a missing folder or file is bad input (exit 2).
 pub fn read(dir: &Path) -> Result<Checkpoint> {
     if !dir.is_dir() {
@@ -176,13 +259,16 @@ pub fn read(dir: &Path) -> Result<Checkpoint> {
     let bytes = match std::fs::read(&p) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            // A run writes summary.json, a calibration calibrate.json.
-            let done = ["summary.json", "calibrate.json"].iter().any(|f| {
-                std::fs::read_to_string(dir.join(f)).is_ok_and(|s| s.contains("\"complete\": true"))
-            });
-            return Err(CliError::Input(if done {
+            // A run's summary.json, a sweep's sweep.json, a calibration's calibrate.json.
+            let done = ["summary.json", "sweep.json", "calibrate.json"]
+                .into_iter()
+                .find(|f| {
+                    std::fs::read_to_string(dir.join(f))
+                        .is_ok_and(|s| s.contains("\"complete\": true"))
+                });
+            return Err(CliError::Input(if let Some(f) = done {
                 format!(
-                    "{} holds a complete run (its summary says \"complete\": true): nothing to resume",
+                    "{} holds a complete run ({f} says \"complete\": true): nothing to resume",
                     dir.display()
                 )
             } else {
@@ -199,10 +285,7 @@ pub fn read(dir: &Path) -> Result<Checkpoint> {
 
 /// Removes the checkpoint once the run is complete (its outputs then say all there is).
 pub fn remove(dir: &Path) -> Result<()> {
-    match std::fs::remove_file(path(dir)) {
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e.into()),
-        _ => Ok(()),
-    }
+    remove_part(dir, FILE)
 }
 
 /// Removes temporary files that a kill during an atomic write left in `dir` (never a real
@@ -216,15 +299,6 @@ pub fn clean_temporaries(dir: &Path) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// A checkpointed run: a state machine advanced one tick (one time step) at a time, whose
-/// whole future lives in what its checkpoint saves.
-pub trait Resumable {
-    /// Whether the run has ended (a stop rule, or an instability).
-    fn done(&self) -> bool;
-    /// Steps taken.
-    fn steps(&self) -> u64;
 }
 
 /// Opens a run's folder: a fresh run creates it (only now, with every input checked and the
@@ -252,36 +326,31 @@ pub fn begin(
     }
 }
 
-/// Ticks `t` to its end, checkpointing every `every` steps (0: never between) and on Ctrl-C,
-/// which ends the run with [`CliError::Interrupted`]. The outer error is a failed checkpoint
-/// write; the inner result is how the run ended (its curve so far stays valid either way).
-pub fn run_loop<T: Resumable>(
+/// [`advance`] for a run that is a whole command (triaxial, twhc): installs the Ctrl-C
+/// handler and turns the stint into how the run ended, Ctrl-C being [`CliError::Interrupted`].
+/// The outer error is a failed checkpoint write; the inner result is how the run ended (its
+/// curve so far stays valid either way).
+pub fn run_loop<T: Stepper>(
     t: &mut T,
     dir: &Path,
     every: u64,
-    mut tick: impl FnMut(&mut T) -> Result<()>,
-    mut save: impl FnMut(&T) -> Result<()>,
+    events: &mut impl FnMut(T::Event),
+    save: impl FnMut(&T) -> Result<()>,
 ) -> Result<Result<()>> {
     crate::interrupt::install();
-    loop {
-        if t.done() {
-            return Ok(Ok(()));
-        }
-        if let Err(e) = tick(t) {
-            return Ok(Err(e));
-        }
-        if every > 0 && t.steps().is_multiple_of(every) {
-            save(t)?;
-        }
-        if crate::interrupt::requested() {
-            save(t)?;
-            return Ok(Err(CliError::Interrupted(format!(
-                "interrupted at step {}: checkpoint written; continue with `dem-cli resume {}`",
-                t.steps(),
-                dir.display()
-            ))));
-        }
-    }
+    Ok(match advance(t, every, events, save)? {
+        Stint::Finished => Ok(()),
+        Stint::Failed(e) => Err(e),
+        Stint::Interrupted => Err(interrupted(t.steps(), dir)),
+    })
+}
+
+/// The error of a run stopped by Ctrl-C at `step`, its checkpoint written in `dir`.
+pub fn interrupted(step: u64, dir: &Path) -> CliError {
+    CliError::Interrupted(format!(
+        "interrupted at step {step}: checkpoint written; continue with `dem-cli resume {}`",
+        dir.display()
+    ))
 }
 
 /// After the outputs are written: a complete run no longer needs its checkpoint, nor does an

@@ -26,7 +26,7 @@ enum Command {
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
     /// Thick-walled hollow cylinder: borehole convergence and breakout (or --geometry plate).
     Twhc(Box<dem_cli::cmd::twhc::TwhcArgs>),
-    /// Continue a checkpointed run (triaxial, uniaxial, twhc, calibrate) in its output folder.
+    /// Continue a checkpointed run (triaxial, uniaxial, twhc, sweep, calibrate) in its output folder.
     Resume(dem_cli::cmd::resume::ResumeArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(dem_cli::cmd::compare::CompareArgs),

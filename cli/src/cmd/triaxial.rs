@@ -349,13 +349,9 @@ fn drive<R: Real>(
             }
         }
     };
-    let outcome = checkpoint::run_loop(
-        &mut t,
-        dir,
-        job.checkpoint_every,
-        |t| t.tick(&mut events),
-        |t| save(dir, job, t, started),
-    )?;
+    let outcome = checkpoint::run_loop(&mut t, dir, job.checkpoint_every, &mut events, |t| {
+        save(dir, job, t, started)
+    })?;
     if let Some(e) = failed {
         return Err(e);
     }

@@ -5,7 +5,7 @@
 
 use super::triaxial::{RunFacts, RunRecord, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
-use crate::checkpoint::{self, Checkpoint, Resumable};
+use crate::checkpoint::{self, Checkpoint, Stepper};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{Controls, TriaxialConfig};
 use crate::lab::twhc::{
@@ -413,13 +413,6 @@ impl<R: Real> Run<R> {
         })
     }
 
-    fn tick(&mut self, point: &mut impl FnMut(f64, f64)) -> Result<()> {
-        match self {
-            Run::Annulus(t) => t.tick(point),
-            Run::Plate(t) => t.tick(point),
-        }
-    }
-
     fn result(&self) -> TwhcResult {
         match self {
             Run::Annulus(t) => t.result(),
@@ -444,7 +437,7 @@ impl<R: Real> Run<R> {
             dir,
             &Checkpoint {
                 command: "twhc".into(),
-                step: Resumable::steps(self),
+                step: Stepper::steps(self),
                 config: checkpoint::encode(&job)?,
                 world,
                 driver,
@@ -453,7 +446,9 @@ impl<R: Real> Run<R> {
     }
 }
 
-impl<R: Real> Resumable for Run<R> {
+impl<R: Real> Stepper for Run<R> {
+    /// A curve point: (pressure or sigma1, convergence), SI.
+    type Event = (f64, f64);
     fn done(&self) -> bool {
         match self {
             Run::Annulus(t) => t.done(),
@@ -464,6 +459,13 @@ impl<R: Real> Resumable for Run<R> {
         match self {
             Run::Annulus(t) => t.steps(),
             Run::Plate(t) => t.steps(),
+        }
+    }
+    fn tick(&mut self, events: &mut impl FnMut((f64, f64))) -> Result<()> {
+        let mut point = |p: f64, c: f64| events((p, c));
+        match self {
+            Run::Annulus(t) => t.tick(&mut point),
+            Run::Plate(t) => t.tick(&mut point),
         }
     }
 }
@@ -477,7 +479,7 @@ fn drive<R: Real>(
 ) -> Result<()> {
     let fresh = from.is_none();
     let mut t = Run::<R>::build(job, spec, from)?;
-    let resumed = (!fresh).then(|| ("twhc", Resumable::steps(&t)));
+    let resumed = (!fresh).then(|| ("twhc", Stepper::steps(&t)));
     let packed = job.packed.then_some(job.specimen.as_str());
     checkpoint::begin(dir, resumed, packed, || t.save(dir, job, started))?;
     let (max, what) = match &job.plate {
@@ -485,16 +487,12 @@ fn drive<R: Real>(
         Some(_) => (job.cfg.pressure_max / 1e6, "MPa sigma1"),
     };
     let bar = crate::progress::bar(max, what);
-    let mut point = |p: f64, c: f64| {
+    let mut point = |(p, c): (f64, f64)| {
         crate::progress::update(&bar, p / 1e6, &format!("convergence {:.4} mm", c * 1e3))
     };
-    let outcome = checkpoint::run_loop(
-        &mut t,
-        dir,
-        job.checkpoint_every,
-        |t| t.tick(&mut point),
-        |t| t.save(dir, job, started),
-    )?;
+    let outcome = checkpoint::run_loop(&mut t, dir, job.checkpoint_every, &mut point, |t| {
+        t.save(dir, job, started)
+    })?;
     bar.finish_and_clear();
     let wall = job.elapsed_s + started.elapsed().as_secs_f64();
     let result = t.result();

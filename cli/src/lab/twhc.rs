@@ -1128,11 +1128,13 @@ impl<R: Real> Annulus<R> {
     }
 }
 
-impl<R: Real> crate::checkpoint::Resumable for Annulus<R> {
-    fn done(&self) -> bool {
+impl<R: Real> Annulus<R> {
+    /// Whether the run has ended (a stop rule, or an instability).
+    pub fn done(&self) -> bool {
         matches!(self.st.phase, Phase::Done(_) | Phase::Unstable(_))
     }
-    fn steps(&self) -> u64 {
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
         self.w.steps()
     }
 }
@@ -1255,11 +1257,13 @@ impl<R: Real> Plate<R> {
     }
 }
 
-impl<R: Real> crate::checkpoint::Resumable for Plate<R> {
-    fn done(&self) -> bool {
+impl<R: Real> Plate<R> {
+    /// Whether the run has ended.
+    pub fn done(&self) -> bool {
         self.t.done()
     }
-    fn steps(&self) -> u64 {
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
         self.t.steps()
     }
 }
