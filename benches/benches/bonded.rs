@@ -41,7 +41,7 @@ fn kernel<R: Real>(c: &mut Criterion, spec: &Specimen, model: &Model) {
             .num_threads(threads)
             .build()
             .expect("thread pool");
-        let mut w = build_world::<R>(spec, model, threads, 1).expect("world");
+        let mut w = build_world::<R, ()>(spec, model, threads, 1).expect("world");
         add_box_walls(&mut w, 0.0635, 0.127, model.wall_params::<R>(0.0)).expect("walls");
         set_time_step(&mut w, model).expect("time step");
         g.bench_function(BenchmarkId::new("threads", threads), |b| {

@@ -40,12 +40,20 @@ pub struct ModelArgs {
     /// Override one parameter, e.g. `--set pb_ten=4.5` (MPa); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+    /// Switch on a contact-law effect, e.g. `--effect softening=2`; repeatable, applied
+    /// after the model file and `--set`. `dem-cli effects` lists names, units and ranges.
+    #[arg(long = "effect", value_name = "NAME=VALUE")]
+    pub effects: Vec<String>,
 }
 
 impl ModelArgs {
     /// The validated model.
     pub fn resolve(&self) -> Result<Model> {
-        model::resolve(self.material.as_deref(), self.model.as_deref(), &self.sets)
+        let mut m = model::resolve(self.material.as_deref(), self.model.as_deref(), &self.sets)?;
+        for e in &self.effects {
+            m.apply_effect(e)?;
+        }
+        Ok(m)
     }
 }
 
@@ -135,7 +143,7 @@ impl SpecimenArgs {
         let n = cfg.disk_count();
         crate::lab::check_memory(
             n,
-            crate::lab::world_bytes::<f64>(n),
+            crate::lab::world_bytes::<f64, ()>(n),
             crate::lab::available_memory(),
         )?;
         Ok(cfg)

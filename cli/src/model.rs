@@ -5,6 +5,7 @@
 //! everything else dimensionless. Inside the kernel everything is SI.
 
 use crate::error::{CliError, Result};
+use dem_core::law::effects::{EffectError, Names, EFFECTS};
 use dem_core::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -142,6 +143,10 @@ pub struct Model {
     pub density: f64,
     /// Local damping coefficient.
     pub damping: f64,
+    /// The contact-law effects' values (0 = off), `[effects]` in model files and
+    /// `active_effects` (the ones on) in outputs.
+    #[serde(rename = "active_effects", default)]
+    pub effects: EffectValues,
 }
 
 /// A named, calibrated material.
@@ -180,6 +185,7 @@ pub const PRESETS: &[Preset] = &[
             pb_fa: 30.0,
             density: 1792.0 / (1.0 - ACHIEVED_POROSITY),
             damping: 0.7,
+            effects: NO_EFFECTS,
         },
     },
     Preset {
@@ -198,6 +204,7 @@ pub const PRESETS: &[Preset] = &[
             pb_fa: 30.0,
             density: 1859.0 / (1.0 - ACHIEVED_POROSITY),
             damping: 0.7,
+            effects: NO_EFFECTS,
         },
     },
     Preset {
@@ -216,9 +223,13 @@ pub const PRESETS: &[Preset] = &[
             pb_fa: 30.0,
             density: 1913.0 / (1.0 - ACHIEVED_POROSITY),
             damping: 0.7,
+            effects: NO_EFFECTS,
         },
     },
 ];
+
+/// The baseline law: every effect off (what the presets are calibrated with).
+pub const NO_EFFECTS: EffectValues = EffectValues([0.0; dem_core::law::effects::N_EFFECTS]);
 
 /// The default material.
 pub const DEFAULT_MATERIAL: &str = "sandstone-10";
@@ -244,6 +255,10 @@ impl Model {
         })?;
         let mut m = base;
         for (k, v) in &table {
+            if k == "effects" {
+                m.effects = effects_table(v, m.effects, origin)?;
+                continue;
+            }
             let x = match v {
                 toml::Value::Float(f) => *f,
                 toml::Value::Integer(i) => *i as f64,
@@ -279,13 +294,17 @@ impl Model {
         self.set(k.trim(), x)
     }
 
-    /// Sets one parameter by name, checking its range.
+    /// Sets one parameter by name, checking its range; an effect's name sets its value.
     pub fn set(&mut self, key: &str, x: f64) -> Result<()> {
+        if EffectValues::index(key).is_some() {
+            return self.effects.set(key, x).map_err(effect_error);
+        }
         let doc = PARAMS.iter().find(|p| p.name == key).ok_or_else(|| {
             let names: Vec<_> = PARAMS.iter().map(|p| p.name).collect();
             CliError::Input(format!(
-                "unknown model parameter {key:?}: known are {}",
-                names.join(", ")
+                "unknown model parameter {key:?}: known are {}, and the effects {}",
+                names.join(", "),
+                Names
             ))
         })?;
         let ok = x.is_finite()
@@ -309,8 +328,11 @@ impl Model {
         Ok(())
     }
 
-    /// Reads one parameter by name.
+    /// Reads one parameter (or effect value) by name.
     pub fn get(&self, key: &str) -> Option<f64> {
+        if let Some(v) = self.effects.get(key) {
+            return Some(v);
+        }
         let mut m = *self;
         m.slot(key).map(|x| *x)
     }
@@ -344,13 +366,26 @@ impl Model {
                 p.meaning
             ));
         }
+        s.push_str("\n# contact-law effects (0 = off; `dem-cli effects` lists them)\n[effects]\n");
+        for (d, v) in EFFECTS.iter().zip(self.effects.0) {
+            s.push_str(&format!(
+                "{} = {v:?}  # {}: {}\n",
+                d.name, d.info.unit, d.info.meaning
+            ));
+        }
         s
     }
 
-    /// The kernel's law in precision `R` (SI units).
-    pub fn law<R: Real>(&self) -> BondedParticleLaw<R> {
+    /// Applies one `--effect NAME=VALUE`.
+    pub fn apply_effect(&mut self, kv: &str) -> Result<()> {
+        self.effects.parse(kv).map_err(effect_error)
+    }
+
+    /// The kernel's law in precision `R` (SI units) with effect type `E` built from this
+    /// model's effect values (see [`dem_core::law::effects::dispatch`] for choosing `E`).
+    pub fn law<R: Real, E: EffectSet<R>>(&self) -> BondedParticleLaw<R, E> {
         let mpa = 1e6;
-        BondedParticleLaw::new(
+        BondedParticleLaw::with_values(
             LinearContact {
                 emod: R::of(self.emod * mpa),
                 kratio: R::of(self.kratio),
@@ -364,7 +399,7 @@ impl Model {
                 pb_coh: R::of(self.pb_coh * mpa),
                 pb_fa: R::of(self.pb_fa),
             },
-            (),
+            &self.effects,
         )
     }
 
@@ -378,6 +413,37 @@ impl Model {
             fric: R::of(fric),
         }
     }
+}
+
+/// The message of a refused effect setting (bad input, exit code 2).
+fn effect_error(e: EffectError<'_>) -> CliError {
+    CliError::Input(e.to_string())
+}
+
+/// Reads the `[effects]` table of a model file over `base`.
+fn effects_table(v: &toml::Value, base: EffectValues, origin: &str) -> Result<EffectValues> {
+    let Some(t) = v.as_table() else {
+        return Err(CliError::Input(format!(
+            "{origin}: effects = a {}: expected a table [effects] of NAME = VALUE",
+            v.type_str()
+        )));
+    };
+    let mut out = base;
+    for (k, v) in t {
+        let x = match v {
+            toml::Value::Float(f) => *f,
+            toml::Value::Integer(i) => *i as f64,
+            other => {
+                return Err(CliError::Input(format!(
+                    "{origin}: [effects] {k} = a {}: expected a number",
+                    other.type_str()
+                )))
+            }
+        };
+        out.set(k, x)
+            .map_err(|e| CliError::Input(format!("{origin}: [effects] {e}")))?;
+    }
+    Ok(out)
 }
 
 /// Largest model file read, bytes: a model is a dozen lines, so anything this big is not one

@@ -55,7 +55,7 @@ pub use world::{RestoreError, World, WorldConfig, WorldState};
 pub mod prelude {
     pub use crate::body::{point, Disk, Wall, WallContactParams, THICKNESS};
     pub use crate::law::bonded::{BondedHistory, BondedParticleLaw};
-    pub use crate::law::effects::Effect;
+    pub use crate::law::effects::{Effect, EffectSet, EffectValues, WithLaw};
     pub use crate::law::hooke::HookeContact;
     pub use crate::law::linear::LinearContact;
     pub use crate::law::parallel_bond::{Bond, ParallelBond};

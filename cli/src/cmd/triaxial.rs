@@ -14,6 +14,7 @@ use crate::lab::triaxial::{
 use crate::model::Model;
 use crate::output::{atomic, csv};
 use crate::specimen::Specimen;
+use dem_core::law::effects::{dispatch, EffectSet, WithLaw};
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -127,11 +128,9 @@ pub struct Summary {
 /// The `model` block: every parameter (MPa, degrees, kg/m3) and the active effects.
 #[derive(Serialize)]
 pub struct ModelBlock {
-    /// Parameters.
+    /// Parameters, and `active_effects` (name -> value of each effect that is on).
     #[serde(flatten)]
     pub params: Model,
-    /// Active effects as `name=value` (none in the baseline).
-    pub effects: Vec<String>,
 }
 
 /// Everything a run needs, saved in its checkpoints so that `resume` needs nothing else.
@@ -237,14 +236,42 @@ fn execute(
 ) -> Result<()> {
     let threads = job.cfg.threads;
     let pool = crate::args::thread_pool(threads)?;
+    let go = Drive {
+        dir,
+        job: &job,
+        spec: &spec,
+        from,
+        started,
+    };
     pool.install(|| match job.precision.as_str() {
-        "f32" => drive::<f32>(dir, &job, &spec, from, started),
-        _ => drive::<f64>(dir, &job, &spec, from, started),
+        "f32" => dispatch::<f32, _>(&job.model.effects, go),
+        _ => dispatch::<f64, _>(&job.model.effects, go),
     })
 }
 
+/// A run waiting for its law's effect type (chosen once, by [`dispatch`]).
+struct Drive<'a> {
+    dir: &'a Path,
+    job: &'a Job,
+    spec: &'a Specimen,
+    from: Option<(Vec<u8>, DriverState)>,
+    started: Instant,
+}
+
+impl<R: Real> WithLaw<R> for Drive<'_> {
+    type Out = Result<()>;
+    fn run<E: EffectSet<R>>(self) -> Result<()> {
+        drive::<R, E>(self.dir, self.job, self.spec, self.from, self.started)
+    }
+}
+
 /// Writes a checkpoint of `t` into `dir`.
-fn save<R: Real>(dir: &Path, job: &Job, t: &Test<R>, started: Instant) -> Result<()> {
+fn save<R: Real, E: EffectSet<R>>(
+    dir: &Path,
+    job: &Job,
+    t: &Test<R, E>,
+    started: Instant,
+) -> Result<()> {
     let mut job = job.clone();
     job.elapsed_s += started.elapsed().as_secs_f64();
     checkpoint::write(
@@ -259,7 +286,7 @@ fn save<R: Real>(dir: &Path, job: &Job, t: &Test<R>, started: Instant) -> Result
     )
 }
 
-fn drive<R: Real>(
+fn drive<R: Real, E: EffectSet<R>>(
     dir: &Path,
     job: &Job,
     spec: &Specimen,
@@ -268,9 +295,9 @@ fn drive<R: Real>(
 ) -> Result<()> {
     let fresh = from.is_none();
     let mut t = match from {
-        None => Test::<R>::new(spec, &job.model, &job.cfg, job.controls)?,
+        None => Test::<R, E>::new(spec, &job.model, &job.cfg, job.controls)?,
         Some((world, st)) => {
-            Test::<R>::resume(spec, &job.model, &job.cfg, job.controls, &world, st)?
+            Test::<R, E>::resume(spec, &job.model, &job.cfg, job.controls, &world, st)?
         }
     };
     if fresh {
@@ -384,10 +411,7 @@ fn summary(
         seed: job.cfg.seed,
         porosity: spec.porosity,
         bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
-        model: ModelBlock {
-            params: model,
-            effects: Vec::new(),
-        },
+        model: ModelBlock { params: model },
     }
 }
 

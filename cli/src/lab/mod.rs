@@ -9,8 +9,10 @@ use crate::model::Model;
 use crate::specimen::Specimen;
 use dem_core::prelude::*;
 
-/// The world every lab test runs: the bonded-particle law over heap storage.
-pub type LabWorld<R> = World<R, BondedParticleLaw<R>, Heap>;
+/// The world every lab test runs: the bonded-particle law with effect `E` (by default none)
+/// over heap storage. A driver becomes effect-generic by taking `E: EffectSet<R>` where it
+/// builds or holds a world and letting [`dem_core::law::effects::dispatch`] pick `E` once.
+pub type LabWorld<R, E = ()> = World<R, BondedParticleLaw<R, E>, Heap>;
 
 /// Verlet skin as a fraction of Rmin: pairs within it are tracked. Quasi-static tests move
 /// disks little, so a thin skin costs few rebuilds and saves checking far pairs every step.
@@ -19,16 +21,16 @@ pub const SKIN: f64 = 0.15;
 /// Contacts reserved per disk: bonds (about 2 per disk), pairs within the skin, and margin.
 pub const CONTACTS_PER_DISK: usize = 6;
 
-/// Bytes a lab world of `n` disks takes in precision `R`: every per-disk and per-contact
-/// array the kernel allocates at construction (it never grows them).
-pub fn world_bytes<R: Real>(n: usize) -> u64 {
+/// Bytes a lab world of `n` disks takes in precision `R` with effect `E`: every per-disk and
+/// per-contact array the kernel allocates at construction (it never grows them).
+pub fn world_bytes<R: Real, E: Effect<R>>(n: usize) -> u64 {
     use dem_core::contacts::{Contact, WallContact};
     use std::mem::size_of;
     // Disk, reference position, wall load (force and torque), adjacency start, 3 grid arrays.
     let per_disk =
         size_of::<Disk<R>>() + 2 * size_of::<V2<R>>() + size_of::<R>() + 4 * size_of::<u32>();
     // Contacts and their spare list, interactions, adjacency, wall contacts and their spare.
-    let per_contact = 2 * size_of::<Contact<R, BondedHistory<R, ()>>>()
+    let per_contact = 2 * size_of::<Contact<R, BondedHistory<R, E::State>>>()
         + size_of::<Interaction<R>>()
         + 2 * size_of::<u32>()
         + 2 * size_of::<WallContact<R>>();
@@ -66,13 +68,14 @@ pub fn check_memory(n: usize, needed: u64, available: Option<u64>) -> Result<()>
 }
 
 /// Loads the specimen's disks into a world with the model's law, installs bonds, and sets the
-/// time step from the bonded stiffness. Walls are the driver's business.
-pub fn build_world<R: Real>(
+/// time step from the bonded stiffness. Walls are the driver's business. The law's effect is
+/// `E` with the model's effect values.
+pub fn build_world<R: Real, E: EffectSet<R>>(
     spec: &Specimen,
     model: &Model,
     threads: usize,
     seed: u64,
-) -> Result<LabWorld<R>> {
+) -> Result<LabWorld<R, E>> {
     let mut sorted = spec.clone();
     sorted.sort_spatially();
     let spec = &sorted;
@@ -80,10 +83,10 @@ pub fn build_world<R: Real>(
     if n == 0 {
         return Err(CliError::Input("the specimen holds no disks".into()));
     }
-    check_memory(n, world_bytes::<R>(n), available_memory())?;
+    check_memory(n, world_bytes::<R, E>(n), available_memory())?;
     let mut cfg = WorldConfig::new(R::of(1e-9), R::of(SKIN * spec.rmin_si()));
     cfg.damping = R::of(model.damping);
-    let mut w = LabWorld::<R>::new(cfg, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;
+    let mut w = LabWorld::<R, E>::new(cfg, model.law::<R, E>(), n, CONTACTS_PER_DISK * n)?;
     w.parallel = threads > 1;
     for i in 0..n {
         let d = spec.disk_si(i);
@@ -124,12 +127,16 @@ pub fn add_box_walls<R: Real, L: ContactLaw<R>>(
 
 /// Sets the time step to PFC's safety factor times the critical one of the current contacts,
 /// with new contacts allowed for by counting every disk as having at least four.
-pub fn set_time_step<R: Real>(w: &mut LabWorld<R>, model: &Model) -> Result<()> {
+pub fn set_time_step<R: Real, E: Effect<R>>(w: &mut LabWorld<R, E>, model: &Model) -> Result<()> {
     set_time_step_with(w, model, dem_core::integrate::DEFAULT_SAFETY)
 }
 
 /// [`set_time_step`] with the safety factor `safety` (the fraction of the critical step).
-pub fn set_time_step_with<R: Real>(w: &mut LabWorld<R>, model: &Model, safety: f64) -> Result<()> {
+pub fn set_time_step_with<R: Real, E: Effect<R>>(
+    w: &mut LabWorld<R, E>,
+    model: &Model,
+    safety: f64,
+) -> Result<()> {
     let crit = w.critical_dt()?;
     // A disk that gains contacts while loading stiffens; bound it by 4 bonded contacts.
     let rmin = w

@@ -184,7 +184,7 @@ struct LateralGauge {
 }
 
 impl LateralGauge {
-    fn new<R: Real>(w: &LabWorld<R>, height: f64) -> Self {
+    fn new<R: Real, E: Effect<R>>(w: &LabWorld<R, E>, height: f64) -> Self {
         let members: Vec<(usize, f64)> = w
             .disks()
             .iter()
@@ -205,7 +205,7 @@ impl LateralGauge {
     }
 
     /// Lateral strain, contraction positive.
-    fn strain<R: Real>(&self, w: &LabWorld<R>) -> f64 {
+    fn strain<R: Real, E: Effect<R>>(&self, w: &LabWorld<R, E>) -> f64 {
         let d = w.disks();
         let n = self.members.len().max(1) as f64;
         let mean_u = self
@@ -269,10 +269,10 @@ const SERVO_INTEGRAL: f64 = 2e-3;
 impl Frame {
     /// Servo velocity of wall `k` (along its inward normal) for a target stress.
     #[allow(clippy::too_many_arguments)]
-    fn servo<R: Real>(
+    fn servo<R: Real, E: Effect<R>>(
         &self,
         integral: &mut [f64; 4],
-        w: &LabWorld<R>,
+        w: &LabWorld<R, E>,
         k: usize,
         target: f64,
         contacts: usize,
@@ -310,7 +310,7 @@ fn inward<R: Real>(k: usize, v: f64) -> V2<R> {
     }
 }
 
-fn wall_contact_counts<R: Real>(w: &LabWorld<R>) -> [usize; 4] {
+fn wall_contact_counts<R: Real, E: Effect<R>>(w: &LabWorld<R, E>) -> [usize; 4] {
     let mut n = [0; 4];
     for wc in w.wall_contacts() {
         if wc.force.x() != R::ZERO || wc.force.y() != R::ZERO {
@@ -320,7 +320,7 @@ fn wall_contact_counts<R: Real>(w: &LabWorld<R>) -> [usize; 4] {
     n
 }
 
-fn stresses<R: Real>(w: &LabWorld<R>) -> (f64, f64, f64, f64) {
+fn stresses<R: Real, E: Effect<R>>(w: &LabWorld<R, E>) -> (f64, f64, f64, f64) {
     let walls = w.walls();
     let width = walls[RIGHT].a.x().f64() - walls[LEFT].a.x().f64();
     let height = walls[TOP].a.y().f64() - walls[BOTTOM].a.y().f64();
@@ -330,7 +330,7 @@ fn stresses<R: Real>(w: &LabWorld<R>) -> (f64, f64, f64, f64) {
     (s1, s3, width, height)
 }
 
-fn snapshot<R: Real>(w: &LabWorld<R>, axial_strain: f64) -> Snapshot {
+fn snapshot<R: Real, E: Effect<R>>(w: &LabWorld<R, E>, axial_strain: f64) -> Snapshot {
     let disks = w
         .disks()
         .iter()
@@ -476,9 +476,9 @@ pub enum Event {
     Snapshot(usize, Snapshot),
 }
 
-/// One compression test in progress.
-pub struct Test<R: Real> {
-    w: LabWorld<R>,
+/// One compression test in progress, with the law's effect `E` (by default none).
+pub struct Test<R: Real, E: Effect<R> = ()> {
+    w: LabWorld<R, E>,
     cfg: TriaxialConfig,
     controls: Controls,
     width: f64,
@@ -503,7 +503,7 @@ fn rectangle(spec: &Specimen) -> Result<(f64, f64)> {
     Ok((width * 1e-3, height * 1e-3))
 }
 
-impl<R: Real> Test<R> {
+impl<R: Real, E: EffectSet<R>> Test<R, E> {
     /// Builds the world from the specimen and sets up the machine, ready for the first tick.
     pub fn new(
         spec: &Specimen,
@@ -512,7 +512,7 @@ impl<R: Real> Test<R> {
         controls: Controls,
     ) -> Result<Self> {
         let (width, height) = rectangle(spec)?;
-        let mut w = build_world::<R>(spec, model, cfg.threads, cfg.seed)?;
+        let mut w = build_world::<R, E>(spec, model, cfg.threads, cfg.seed)?;
         let bonds = measure::bonds(&w).intact;
         add_box_walls(&mut w, width, height, model.wall_params::<R>(0.0))?;
         set_time_step_with(&mut w, model, controls.dt_safety)?;
@@ -555,7 +555,7 @@ impl<R: Real> Test<R> {
         rectangle(spec)?;
         let n = spec.disks.len();
         let wc = WorldConfig::new(R::of(1e-9), R::ZERO);
-        let mut w = LabWorld::<R>::new(wc, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;
+        let mut w = LabWorld::<R, E>::new(wc, model.law::<R, E>(), n, CONTACTS_PER_DISK * n)?;
         w.parallel = cfg.threads > 1;
         crate::checkpoint::restore_world(&mut w, world)?;
         if w.disks().len() != n || w.walls().len() != 4 {
@@ -569,7 +569,7 @@ impl<R: Real> Test<R> {
     }
 
     fn assemble(
-        w: LabWorld<R>,
+        w: LabWorld<R, E>,
         spec: &Specimen,
         model: &Model,
         cfg: &TriaxialConfig,
@@ -606,7 +606,7 @@ impl<R: Real> Test<R> {
     }
 
     /// The world (for checkpoints and measurements).
-    pub fn world(&self) -> &LabWorld<R> {
+    pub fn world(&self) -> &LabWorld<R, E> {
         &self.w
     }
 
@@ -971,7 +971,45 @@ pub fn run<R: Real>(
 }
 
 /// [`run`], with the post-peak stop rules optional (see [`Controls::post_peak_stop`]).
+/// The law's effect type is chosen here, once, from the model's effect values.
 pub fn run_with<R: Real>(
+    spec: &Specimen,
+    model: &Model,
+    cfg: &TriaxialConfig,
+    post_peak_stop: bool,
+    progress: impl FnMut(f64, f64, f64),
+) -> Result<TriaxialResult> {
+    struct Go<'a, P> {
+        spec: &'a Specimen,
+        model: &'a Model,
+        cfg: &'a TriaxialConfig,
+        post_peak_stop: bool,
+        progress: P,
+    }
+    impl<R: Real, P: FnMut(f64, f64, f64)> WithLaw<R> for Go<'_, P> {
+        type Out = Result<TriaxialResult>;
+        fn run<E: EffectSet<R>>(self) -> Self::Out {
+            run_effect::<R, E>(
+                self.spec,
+                self.model,
+                self.cfg,
+                self.post_peak_stop,
+                self.progress,
+            )
+        }
+    }
+    let go = Go {
+        spec,
+        model,
+        cfg,
+        post_peak_stop,
+        progress,
+    };
+    dem_core::law::effects::dispatch::<R, _>(&model.effects, go)
+}
+
+/// [`run_with`] with the effect type `E`.
+pub fn run_effect<R: Real, E: EffectSet<R>>(
     spec: &Specimen,
     model: &Model,
     cfg: &TriaxialConfig,
@@ -982,7 +1020,7 @@ pub fn run_with<R: Real>(
         post_peak_stop,
         ..Controls::default()
     };
-    let mut t = Test::<R>::new(spec, model, cfg, controls)?;
+    let mut t = Test::<R, E>::new(spec, model, cfg, controls)?;
     let mut snapshots = Vec::new();
     let mut events = |e: Event| match e {
         Event::Point(e, max, q) => progress(e, max, q),

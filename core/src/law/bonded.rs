@@ -4,7 +4,7 @@
 //! contact acts while the disks overlap, the bond acts while it is intact whatever the gap,
 //! and the effect `E` (by default none) gets the last word.
 
-use super::effects::Effect;
+use super::effects::{BondCheck, ContactForce, Effect, EffectSet, EffectValues};
 use super::linear::{assemble, LinearContact};
 use super::parallel_bond::{Bond, ParallelBond};
 use super::{BondStatus, ContactLaw, Interaction, Kinematics, PairStiffness};
@@ -51,6 +51,13 @@ pub struct BondedParticleLaw<R: Real, E = ()> {
     inv_pb_kratio: R,
 }
 
+impl<R: Real, E: EffectSet<R>> BondedParticleLaw<R, E> {
+    /// The law with the effect type `E` built from a run's effect values.
+    pub fn with_values(contact: LinearContact<R>, bond: ParallelBond<R>, v: &EffectValues) -> Self {
+        Self::new(contact, bond, E::from_values(v))
+    }
+}
+
 impl<R: Real, E: Effect<R>> BondedParticleLaw<R, E> {
     /// Composes the law; derived constants are computed here, once per run.
     pub fn new(contact: LinearContact<R>, bond: ParallelBond<R>, effect: E) -> Self {
@@ -76,16 +83,18 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
         let (kn, ks) = self
             .contact
             .stiffness_with(k.ri, k.rj, inv_sum, self.inv_kratio);
-        let touching = k.gap < R::ZERO;
-        let (normal, shear) = if touching {
-            let normal = self.contact.normal(kn, k);
-            (
-                normal,
-                self.contact.tangential(ks, k, &mut h.fs, normal, dt),
-            )
+        let base = if k.gap < R::ZERO {
+            self.contact.normal(kn, k)
+        } else {
+            R::ZERO
+        };
+        let cemented = h.bond.status != BondStatus::None;
+        let normal = self.effect.normal(k, kn, base, cemented, &mut h.effect, dt);
+        let shear = if k.gap < R::ZERO || normal > R::ZERO {
+            self.contact.tangential(ks, k, &mut h.fs, normal, dt)
         } else {
             h.fs = R::ZERO;
-            (R::ZERO, R::ZERO)
+            R::ZERO
         };
         let b = &mut h.bond;
         if b.status == BondStatus::Intact {
@@ -93,10 +102,19 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
                 .bond
                 .section_with(k.ri, k.rj, inv_sum, self.inv_pb_kratio);
             self.bond.load(&s, k, b, dt);
-            let st = self.bond.stress(&s, b);
-            let status = self
-                .effect
-                .failure(&self.bond, self.tan_fa, &s, b, &st, &mut h.effect);
+            let (ten, coh) = self.effect.strength(k, b.ten, b.coh);
+            let check = BondCheck {
+                pb: &self.bond,
+                tan_fa: self.tan_fa,
+                section: &s,
+                stress: self.bond.stress(&s, b),
+                ten,
+                coh,
+            };
+            let status = match self.effect.failure(&check, b, &mut h.effect) {
+                Some(status) => status,
+                None => check.brittle(&check.stress),
+            };
             if status != BondStatus::Intact {
                 b.status = status;
                 b.fn_ = R::ZERO;
@@ -107,18 +125,20 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
         let mut out = assemble(k, normal + b.fn_, shear + b.fs);
         out.torque_i += b.m;
         out.torque_j -= b.m;
-        self.effect.extras(k, normal, &mut out, &mut h.effect, dt);
+        let c = ContactForce { kn, ks, normal };
+        self.effect.extras(k, &c, &mut out, &mut h.effect, dt);
         out
     }
 
     #[inline(always)]
     fn cohesive(h: &Self::History) -> bool {
-        h.bond.status == BondStatus::Intact
+        h.bond.status == BondStatus::Intact || E::holds(&h.effect)
     }
 
     #[inline(always)]
     fn separated(h: &mut Self::History) {
         h.fs = R::ZERO;
+        E::separated(&mut h.effect);
     }
 
     #[inline(always)]
@@ -139,6 +159,7 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
             p.rotational_i += s.kn * s.inertia + s.ks * s.area * k.ri * k.ri;
             p.rotational_j += s.kn * s.inertia + s.ks * s.area * k.rj * k.rj;
         }
+        self.effect.stiffness(k, ks, &mut p);
         p
     }
 

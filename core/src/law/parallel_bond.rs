@@ -143,8 +143,15 @@ impl<R: Real> ParallelBond<R> {
     /// The brittle failure check: which way the bond breaks under `st`, if it does.
     #[inline(always)]
     pub fn failure(&self, b: &Bond<R>, st: &BondStress<R>, tan_fa: R) -> BondStatus {
-        let shear_strength = b.coh + st.normal * tan_fa;
-        if st.tension >= b.ten {
+        self.failure_at(st, b.ten, b.coh, tan_fa)
+    }
+
+    /// The brittle failure check against the strengths `ten` and `coh` (Pa), which an effect
+    /// may have changed for this step (for example with the loading rate).
+    #[inline(always)]
+    pub fn failure_at(&self, st: &BondStress<R>, ten: R, coh: R, tan_fa: R) -> BondStatus {
+        let shear_strength = coh + st.normal * tan_fa;
+        if st.tension >= ten {
             BondStatus::BrokenTension
         } else if st.shear >= shear_strength {
             BondStatus::BrokenShear

@@ -1,0 +1,66 @@
+//! `rate_strength`: rate-dependent bond strength (the worked example of
+//! docs/adding-an-effect.md).
+//!
+//! Physics: rock and cement are stronger when loaded fast (the dynamic increase factor of
+//! rock dynamics): above a reference strain rate the strength grows with the logarithm of the
+//! rate. Here each bond's strain rate is its relative velocity over its length,
+//! `rate = sqrt(vn^2 + vs^2) / (ri + rj)`, and for `rate > 1 /s` both strengths are
+//! multiplied by `1 + c ln(rate / 1 s^-1)` (a Johnson-Cook form). Quasi-static loading
+//! (grain-scale rates below 1 /s) is unchanged; the fast bursts of a failing specimen meet
+//! stronger bonds.
+//!
+//! Value `c`: strength increase per e-fold of strain rate above 1 /s; unit `-`; accepted
+//! [0, 1]; useful 0.01 to 0.2 (0 = rate-independent, the baseline).
+
+use super::{Effect, EffectInfo, Registered};
+use crate::law::Kinematics;
+use crate::real::Real;
+
+/// Rate-dependent bond strength with coefficient `c`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateStrength<R: Real> {
+    /// Strength increase per e-fold of strain rate above the reference rate.
+    pub c: R,
+}
+
+/// The reference strain rate, 1/s: below it the strength is the model's.
+pub const REFERENCE_RATE: f64 = 1.0;
+
+impl<R: Real> RateStrength<R> {
+    /// The factor on both strengths at bond strain rate `rate` (1/s).
+    pub fn factor(&self, rate: f64) -> f64 {
+        if rate > REFERENCE_RATE {
+            1.0 + self.c.f64() * libm::log(rate / REFERENCE_RATE)
+        } else {
+            1.0
+        }
+    }
+}
+
+impl<R: Real> Effect<R> for RateStrength<R> {
+    type State = ();
+
+    #[inline(always)]
+    fn strength(&self, k: &Kinematics<R>, ten: R, coh: R) -> (R, R) {
+        if self.c == R::ZERO {
+            return (ten, coh);
+        }
+        let rate = (k.vn * k.vn + k.vs * k.vs).sqrt() / (k.ri + k.rj);
+        let f = R::of(self.factor(rate.f64()));
+        (ten * f, coh * f)
+    }
+}
+
+impl<R: Real> Registered<R> for RateStrength<R> {
+    const INFO: EffectInfo = EffectInfo {
+        meaning: "rate-dependent bond strength: above a bond strain rate of 1/s both strengths grow by this coefficient x ln(rate / 1 s^-1)",
+        unit: "-",
+        min: 0.0,
+        max: 1.0,
+        useful: "0.01 to 0.2",
+    };
+
+    fn from_value(v: f64) -> Self {
+        RateStrength { c: R::of(v) }
+    }
+}
