@@ -30,6 +30,8 @@ enum Command {
     Compare(dem_cli::cmd::compare::CompareArgs),
     /// Run one test for several values of a micro-parameter and tabulate the response.
     Sweep(dem_cli::cmd::sweep::SweepArgs),
+    /// List the contact-law effects that --effect NAME=VALUE switches on.
+    Effects(dem_cli::cmd::effects::EffectsArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
     Bench(dem_cli::bench::BenchArgs),
 }
@@ -51,6 +53,7 @@ fn main() -> ExitCode {
         Command::Resume(a) => dem_cli::cmd::resume::run(&a),
         Command::Compare(a) => dem_cli::cmd::compare::run(&a),
         Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),
+        Command::Effects(a) => dem_cli::cmd::effects::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -297,7 +297,10 @@ impl Model {
     /// Sets one parameter by name, checking its range; an effect's name sets its value.
     pub fn set(&mut self, key: &str, x: f64) -> Result<()> {
         if EffectValues::index(key).is_some() {
-            return self.effects.set(key, x).map_err(effect_error);
+            return self
+                .effects
+                .set(key, x)
+                .map_err(|e| effect_error("effect", e));
         }
         let doc = PARAMS.iter().find(|p| p.name == key).ok_or_else(|| {
             let names: Vec<_> = PARAMS.iter().map(|p| p.name).collect();
@@ -376,9 +379,21 @@ impl Model {
         s
     }
 
+    /// The effects that are on as `name=value, ...` (empty for the baseline), for titles.
+    pub fn effects_label(&self) -> String {
+        let on: Vec<String> = self
+            .effects
+            .active()
+            .map(|(n, v)| format!("{n}={v}"))
+            .collect();
+        on.join(", ")
+    }
+
     /// Applies one `--effect NAME=VALUE`.
     pub fn apply_effect(&mut self, kv: &str) -> Result<()> {
-        self.effects.parse(kv).map_err(effect_error)
+        self.effects
+            .parse(kv)
+            .map_err(|e| effect_error("--effect", e))
     }
 
     /// The kernel's law in precision `R` (SI units) with effect type `E` built from this
@@ -415,16 +430,35 @@ impl Model {
     }
 }
 
-/// The message of a refused effect setting (bad input, exit code 2).
-fn effect_error(e: EffectError<'_>) -> CliError {
-    CliError::Input(e.to_string())
+/// The message of a refused effect setting (bad input, exit code 2); `field` names where the
+/// setting came from (`--effect`, `--set`, `[effects]`).
+fn effect_error(field: &str, e: EffectError<'_>) -> CliError {
+    match e {
+        EffectError::Malformed(s) => CliError::bad(
+            field,
+            s,
+            &format!("NAME=VALUE with an effect name ({Names})"),
+        ),
+        EffectError::Unknown(n) => CliError::Input(format!(
+            "unknown effect {n:?} in {field}: accepted are {Names}"
+        )),
+        EffectError::NotANumber(n, v) => CliError::bad(&format!("{field} {n}"), v, "a number"),
+        EffectError::OutOfRange(d, v) => CliError::bad(
+            &format!("{field} {}", d.name),
+            v,
+            &format!(
+                "[{}, {}] ({}; 0 = off)",
+                d.info.min, d.info.max, d.info.unit
+            ),
+        ),
+    }
 }
 
 /// Reads the `[effects]` table of a model file over `base`.
 fn effects_table(v: &toml::Value, base: EffectValues, origin: &str) -> Result<EffectValues> {
     let Some(t) = v.as_table() else {
         return Err(CliError::Input(format!(
-            "{origin}: effects = a {}: expected a table [effects] of NAME = VALUE",
+            "{origin}: effects is a {}: expected a table [effects] of NAME = VALUE",
             v.type_str()
         )));
     };
@@ -441,7 +475,7 @@ fn effects_table(v: &toml::Value, base: EffectValues, origin: &str) -> Result<Ef
             }
         };
         out.set(k, x)
-            .map_err(|e| CliError::Input(format!("{origin}: [effects] {e}")))?;
+            .map_err(|e| CliError::Input(format!("{origin}: {}", effect_error("[effects]", e))))?;
     }
     Ok(out)
 }

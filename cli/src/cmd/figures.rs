@@ -38,10 +38,14 @@ pub fn triaxial(
             dashed: true,
         },
     ];
-    let title = format!(
+    let mut title = format!(
         "{kind} test, {confining} MPa confining: peak q {:.2} MPa, E {:.0} MPa, nu {:.3}",
         summary.peak_deviatoric_mpa, summary.youngs_modulus_mpa, summary.poisson_ratio
     );
+    let effects = summary.model.params.effects_label();
+    if !effects.is_empty() {
+        title.push_str(&format!("; effects {effects}"));
+    }
     let chart = plot::Chart {
         title: &title,
         x_label: "axial strain (-)",

@@ -1,6 +1,7 @@
 //! One module per subcommand: flags in, validated configuration, run, outputs.
 
 pub mod compare;
+pub mod effects;
 pub mod figures;
 pub mod pack;
 pub mod resume;

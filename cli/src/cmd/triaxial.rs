@@ -421,6 +421,10 @@ fn print_summary(dir: &Path, job: &Job, summary: &Summary) -> Result<()> {
     if job.json {
         println!("{json}");
     } else {
+        let effects = job.model.effects_label();
+        if !effects.is_empty() {
+            println!("effects on: {effects}");
+        }
         println!(
             "{name} at {confining} MPa confining: peak q {:.3} MPa at axial strain {:.4}; E {:.0} MPa, nu {:.3}; residual q {:.3} MPa",
             summary.peak_deviatoric_mpa, summary.axial_strain_at_peak, summary.youngs_modulus_mpa, summary.poisson_ratio, summary.residual_deviatoric_mpa

@@ -1,0 +1,50 @@
+//! `dem-cli effects`: the registered contact-law effects, their values' meaning, unit, range
+//! and default, straight from the registry (a new effect appears here without an edit).
+
+use crate::error::{CliError, Result};
+use dem_core::law::effects::EFFECTS;
+
+/// Flags of `dem-cli effects`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct EffectsArgs {
+    /// Print the list as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The list as JSON: one object per effect, in registry order.
+pub fn json() -> serde_json::Value {
+    let list: Vec<serde_json::Value> = EFFECTS
+        .iter()
+        .map(|d| {
+            serde_json::json!({
+                "name": d.name,
+                "meaning": d.info.meaning,
+                "unit": d.info.unit,
+                "min": d.info.min,
+                "max": d.info.max,
+                "useful": d.info.useful,
+                "default": 0.0,
+            })
+        })
+        .collect();
+    serde_json::Value::Array(list)
+}
+
+/// Prints the list.
+pub fn run(a: &EffectsArgs) -> Result<()> {
+    if a.json {
+        let text =
+            serde_json::to_string_pretty(&json()).map_err(|e| CliError::Other(e.to_string()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    println!("contact-law effects (switch on with --effect NAME=VALUE; default 0 = off):");
+    for d in &EFFECTS {
+        println!(
+            "  {:<17} unit {}, accepted [{}, {}], useful {}\n  {:<17} {}",
+            d.name, d.info.unit, d.info.min, d.info.max, d.info.useful, "", d.info.meaning
+        );
+    }
+    Ok(())
+}
