@@ -267,6 +267,125 @@ fn m06_to_m13_bad_values_and_shapes() {
     }
 }
 
+// ---- Effects (`--effect NAME=VALUE`, `[effects]` in model files) ----
+
+/// Every run command, with what else it needs to get as far as its flags' checks.
+fn run_commands() -> Vec<Vec<&'static str>> {
+    vec![
+        vec!["triaxial", "--confining", "2"],
+        vec!["uniaxial"],
+        vec!["compare", "--measured", "m.csv", "--out", "result"],
+        vec!["sweep", "--param", "fric=0.3,0.5", "--out", "result"],
+    ]
+}
+
+#[test]
+fn e01_unknown_effect_on_every_run_command() {
+    for cmd in run_commands() {
+        let mut a = cmd.clone();
+        a.extend(["--effect", "softner=1"]);
+        rejects(
+            &a,
+            &[
+                "unknown effect \"softner\"",
+                "--effect",
+                "softening",
+                "rolling",
+                "dilation",
+                "partial_bonding",
+                "strength_scatter",
+            ],
+        );
+    }
+}
+
+#[test]
+fn e02_effect_value_out_of_range() {
+    for (kv, mentions) in [
+        ("softening=-1", vec!["--effect softening", "-1", "[0, 20]"]),
+        ("softening=25", vec!["--effect softening", "25", "[0, 20]"]),
+        ("rolling=NaN", vec!["--effect rolling", "NaN", "[0, 1]"]),
+        ("dilation=inf", vec!["--effect dilation", "inf", "[0, 1]"]),
+        (
+            "partial_bonding=1.5",
+            vec!["--effect partial_bonding", "1.5", "[0, 1]"],
+        ),
+        (
+            "strength_scatter=3",
+            vec!["--effect strength_scatter", "3", "[0, 2]"],
+        ),
+    ] {
+        for cmd in run_commands() {
+            let mut a = cmd.clone();
+            a.extend(["--effect", kv]);
+            rejects(&a, &mentions);
+        }
+    }
+}
+
+#[test]
+fn e03_effect_malformed() {
+    rejects(
+        &["uniaxial", "--effect", "softening"],
+        &["--effect", "softening", "NAME=VALUE"],
+    );
+    rejects(
+        &["uniaxial", "--effect", "=2"],
+        &["--effect", "=2", "NAME=VALUE"],
+    );
+    rejects(
+        &["uniaxial", "--effect", "softening=two"],
+        &["--effect softening", "two", "a number"],
+    );
+}
+
+#[test]
+fn e04_effect_duplicated_last_wins() {
+    let a = dem_cli::args::ModelArgs {
+        effects: vec!["softening=1".into(), "softening=2".into()],
+        ..Default::default()
+    };
+    let m = a.resolve().unwrap();
+    assert_eq!(
+        m.effects.get("softening"),
+        Some(2.0),
+        "the later --effect wins"
+    );
+}
+
+#[test]
+fn e05_model_file_effects_table() {
+    for (text, mentions) in [
+        (
+            "[effects]\nsoft = 1\n",
+            vec!["m.toml", "unknown effect \"soft\"", "softening"],
+        ),
+        (
+            "[effects]\nsoftening = 30\n",
+            vec!["m.toml", "[effects] softening", "30", "[0, 20]"],
+        ),
+        (
+            "[effects]\nrolling = \"0.1\"\n",
+            vec!["m.toml", "[effects] rolling = a string", "a number"],
+        ),
+        (
+            "effects = 3\n",
+            vec!["m.toml", "effects is a integer", "table"],
+        ),
+    ] {
+        let d = with_file("model-effects", "m.toml", text.as_bytes());
+        rejects_in(&d, &["uniaxial", "--model", "m.toml"], &mentions);
+    }
+}
+
+#[test]
+fn e06_set_of_an_effect_is_range_checked() {
+    rejects(
+        &["uniaxial", "--set", "softening=30"],
+        &["effect softening", "30", "[0, 20]"],
+    );
+}
+
 // ---- Specimen file ----
 
 const HEADER: &str = "# dem specimen v1\nshape = rectangle\nwidth_mm = 63.5\nheight_mm = 127\nseed = 1\nrmin_mm = 1\nrratio = 1.66\nporosity = 0.16\nemod_mpa = 1000\n";
@@ -473,10 +592,10 @@ fn c01_a_specimen_beyond_the_capacity_is_refused_before_packing() {
 fn c02_a_world_beyond_the_memory_is_refused_with_what_it_needs() {
     use dem_cli::lab::{check_memory, world_bytes};
     let n = 1_000_000;
-    let need = world_bytes::<f64>(n);
+    let need = world_bytes::<f64, ()>(n);
     // At least every disk and its contacts' share, whatever the layout.
     assert!(need >= (n * std::mem::size_of::<dem_core::body::Disk<f64>>()) as u64);
-    assert!(world_bytes::<f32>(n) < need);
+    assert!(world_bytes::<f32, ()>(n) < need);
     let e = check_memory(n, need, Some(need / 2))
         .unwrap_err()
         .to_string();

@@ -152,16 +152,43 @@ fn wait_for_checkpoints(child: &mut Child, dir: &Path, times: usize) {
 
 #[test]
 fn a_run_killed_with_sigkill_resumes_to_the_same_bytes() {
-    let d = scratch("sigkill");
+    killed_run_resumes_to_the_same_bytes("sigkill", &[]);
+}
+
+#[test]
+fn a_run_with_effects_killed_with_sigkill_resumes_to_the_same_bytes() {
+    // Several effects at once (the Combined law), each with per-contact state to checkpoint.
+    killed_run_resumes_to_the_same_bytes(
+        "sigkill-effects",
+        &[
+            "--effect",
+            "softening=2",
+            "--effect",
+            "rolling=0.1",
+            "--effect",
+            "dilation=0.2",
+            "--effect",
+            "strength_scatter=0.3",
+        ],
+    );
+}
+
+fn killed_run_resumes_to_the_same_bytes(name: &str, extra: &[&str]) {
+    let d = scratch(name);
     let (whole, killed) = (d.join("whole"), d.join("killed"));
-    run_to_end(&ucs_args(&whole, "2"));
+    let args = |out: &Path| {
+        let mut a = ucs_args(out, "2");
+        a.extend(extra.iter().map(|s| s.to_string()));
+        a
+    };
+    run_to_end(&args(&whole));
     assert!(
         !whole.join("checkpoint.bin").exists(),
         "a complete run keeps no checkpoint"
     );
 
     let mut child = bin()
-        .args(ucs_args(&killed, "2"))
+        .args(args(&killed))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -185,6 +212,10 @@ fn a_run_killed_with_sigkill_resumes_to_the_same_bytes() {
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("resuming uniaxial"));
     assert_same_run(&whole, &killed, &["wall_seconds"]);
+    if !extra.is_empty() {
+        let summary = std::fs::read_to_string(killed.join("summary.json")).unwrap();
+        assert!(summary.contains("\"softening\": 2.0"), "{summary}");
+    }
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -11,7 +11,9 @@ use dem_core::law::effects::rate_strength::RateStrength;
 use dem_core::law::effects::rolling::RollingResistance;
 use dem_core::law::effects::softening::BondSoftening;
 use dem_core::law::effects::strength_scatter::StrengthScatter;
-use dem_core::law::effects::{dispatch, Combined, EffectSet, EffectValues, WithLaw, EFFECTS};
+use dem_core::law::effects::{
+    dispatch, for_each, Combined, EffectSet, EffectValues, ForEach, WithLaw, EFFECTS,
+};
 use dem_core::prelude::*;
 use dem_core::world::pair_uniform;
 use dem_tests::*;
@@ -370,6 +372,17 @@ fn run_box<E: Effect<f64>>(effect: E) -> (Vec<[u64; 5]>, usize) {
 
 #[test]
 fn every_effect_at_zero_and_combined_at_zeros_give_the_baseline_bit_for_bit() {
+    struct AtZero {
+        base: Vec<[u64; 5]>,
+        seen: usize,
+    }
+    impl ForEach<f64> for AtZero {
+        fn visit<E: EffectSet<f64>>(&mut self, name: &'static str) {
+            let e = E::from_values(&EffectValues::default());
+            assert_eq!(run_box(e).0, self.base, "{name} at 0");
+            self.seen += 1;
+        }
+    }
     let (base, broken) = run_box(());
     assert!(
         broken > 0,
@@ -377,70 +390,38 @@ fn every_effect_at_zero_and_combined_at_zeros_give_the_baseline_bit_for_bit() {
     );
     let zeros = EffectValues::default();
     assert_eq!(
-        run_box(BondSoftening::<f64>::from_values(&zeros)).0,
-        base,
-        "softening"
-    );
-    assert_eq!(
-        run_box(RollingResistance::<f64>::from_values(&zeros)).0,
-        base,
-        "rolling"
-    );
-    assert_eq!(
-        run_box(ShearDilation::<f64>::from_values(&zeros)).0,
-        base,
-        "dilation"
-    );
-    assert_eq!(
-        run_box(PartialBonding::<f64>::from_values(&zeros)).0,
-        base,
-        "partial_bonding"
-    );
-    assert_eq!(
-        run_box(StrengthScatter::<f64>::from_values(&zeros)).0,
-        base,
-        "strength_scatter"
-    );
-    assert_eq!(
-        run_box(RateStrength::<f64>::from_values(&zeros)).0,
-        base,
-        "rate_strength"
-    );
-    assert_eq!(
         run_box(Combined::<f64>::from_values(&zeros)).0,
         base,
         "combined"
     );
+    let mut v = AtZero { base, seen: 0 };
+    for_each::<f64, _>(&mut v);
+    assert_eq!(v.seen, EFFECTS.len());
 }
 
 #[test]
 fn combined_with_one_effect_on_is_that_effect_and_effects_change_the_run() {
-    for d in &EFFECTS {
-        let mut v = EffectValues::default();
-        v.set(d.name, 0.5 * d.info.max.min(1.0)).unwrap();
-        let alone = match d.name {
-            "softening" => run_box(BondSoftening::<f64>::from_values(&v)).0,
-            "rolling" => run_box(RollingResistance::<f64>::from_values(&v)).0,
-            "dilation" => run_box(ShearDilation::<f64>::from_values(&v)).0,
-            "partial_bonding" => run_box(PartialBonding::<f64>::from_values(&v)).0,
-            "strength_scatter" => run_box(StrengthScatter::<f64>::from_values(&v)).0,
-            "rate_strength" => run_box(RateStrength::<f64>::from_values(&v)).0,
-            other => panic!("effect {other} is not covered by this test: add its arm"),
-        };
-        assert_eq!(
-            run_box(Combined::<f64>::from_values(&v)).0,
-            alone,
-            "{}",
-            d.name
-        );
-        assert_ne!(
-            alone,
-            run_box(()).0,
-            "{} at {:?} changed nothing",
-            d.name,
-            v.get(d.name)
-        );
+    struct One {
+        base: Vec<[u64; 5]>,
     }
+    impl ForEach<f64> for One {
+        fn visit<E: EffectSet<f64>>(&mut self, name: &'static str) {
+            let mut v = EffectValues::default();
+            let d = EFFECTS.iter().find(|d| d.name == name).unwrap();
+            v.set(name, 0.5 * d.info.max.min(1.0)).unwrap();
+            let alone = run_box(E::from_values(&v)).0;
+            assert_eq!(run_box(Combined::<f64>::from_values(&v)).0, alone, "{name}");
+            assert_ne!(
+                alone,
+                self.base,
+                "{name} at {:?} changed nothing",
+                v.get(name)
+            );
+        }
+    }
+    for_each::<f64, _>(&mut One {
+        base: run_box(()).0,
+    });
 }
 
 #[test]

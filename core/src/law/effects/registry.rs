@@ -61,6 +61,12 @@ pub trait WithLaw<R: Real> {
     fn run<E: EffectSet<R>>(self) -> Self::Out;
 }
 
+/// Code to run with every registered effect's type in turn ([`for_each`]).
+pub trait ForEach<R: Real> {
+    /// Called with effect type `E`, registered as `name`.
+    fn visit<E: EffectSet<R>>(&mut self, name: &'static str);
+}
+
 /// Why an effect setting was refused.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum EffectError<'a> {
@@ -260,6 +266,12 @@ macro_rules! registry {
                 <$ty<R> as Registered<R>>::from_value(v.0[Slot::$name as usize])
             }
         })+
+
+        /// Calls `v` once with each registered effect's type, in registry order (for code that
+        /// must cover every effect, such as tests, without listing them).
+        pub fn for_each<R: Real, V: ForEach<R>>(v: &mut V) {
+            $(v.visit::<$ty<R>>(stringify!($name));)+
+        }
 
         fn dispatch_one<R: Real, V: WithLaw<R>>(i: usize, v: V) -> V::Out {
             $(if i == Slot::$name as usize {
