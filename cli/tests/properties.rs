@@ -1,11 +1,12 @@
 //! Property tests of every parser a user's input reaches: the specimen file, the model TOML,
-//! `--set`, the benchmark packing and the checkpoint file. None may panic on any input; what
+//! `--set`, `--effect`, the benchmark packing and the checkpoint file. None may panic on any input; what
 //! they accept must satisfy their documented ranges; what they write they read back exactly.
 
 use dem_cli::bench::{parse_packing, HEIGHT, WIDTH};
 use dem_cli::checkpoint;
 use dem_cli::model::{Model, PARAMS};
 use dem_cli::specimen::{Shape, Specimen};
+use dem_core::law::effects::EFFECTS;
 use proptest::prelude::*;
 
 /// Text made of the pieces the parsers look for, so that random inputs get past the first
@@ -95,6 +96,9 @@ proptest! {
                 let mut again = base;
                 prop_assert!(again.set(p.name, m.get(p.name).unwrap()).is_ok(), "{}", p.name);
             }
+            for (d, &v) in EFFECTS.iter().zip(&m.effects.0) {
+                prop_assert!(v.is_finite() && v >= d.info.min && v <= d.info.max, "{}", d.name);
+            }
         }
     }
 
@@ -110,6 +114,28 @@ proptest! {
         match Model::from_toml(&text, base, "t") {
             Ok(m) => prop_assert!(in_range && m.get(key) == Some(x), "{text}"),
             Err(e) => prop_assert!(!in_range || text.contains("inf") || text.contains("NaN"), "{text}: {e}"),
+        }
+    }
+
+    #[test]
+    fn the_effect_parser_never_panics_and_accepts_only_ranges(
+        kv in prop_oneof![
+            "[ -~]{0,30}",
+            (prop::sample::select(EFFECTS.iter().map(|d| d.name).collect::<Vec<_>>()),
+             prop_oneof![any::<f64>(), -30.0..30.0f64])
+                .prop_map(|(n, x)| format!("{n}={x:?}")),
+        ],
+    ) {
+        let mut m = Model::preset("sandstone-10").unwrap();
+        let before = m;
+        match m.apply_effect(&kv) {
+            Err(_) => prop_assert_eq!(m, before, "a refused --effect changed the model"),
+            Ok(()) => {
+                for (d, &v) in EFFECTS.iter().zip(&m.effects.0) {
+                    prop_assert!(v.is_finite() && v >= d.info.min && v <= d.info.max, "{kv}");
+                }
+                prop_assert!(m.effects.active().count() <= 1);
+            }
         }
     }
 
