@@ -34,6 +34,8 @@ enum Command {
     Calibrate(dem_cli::cmd::calibrate::CalibrateArgs),
     /// Run one test for several values of a micro-parameter and tabulate the response.
     Sweep(dem_cli::cmd::sweep::SweepArgs),
+    /// List the contact-law effects that --effect NAME=VALUE switches on.
+    Effects(dem_cli::cmd::effects::EffectsArgs),
     /// Peer benchmark: the LAMMPS loading stage on a given packing (unbonded, spring-dashpot).
     Bench(dem_cli::bench::BenchArgs),
 }
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Compare(a) => dem_cli::cmd::compare::run(&a),
         Command::Calibrate(a) => dem_cli::cmd::calibrate::run(&a),
         Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),
+        Command::Effects(a) => dem_cli::cmd::effects::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

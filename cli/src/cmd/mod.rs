@@ -2,6 +2,7 @@
 
 pub mod calibrate;
 pub mod compare;
+pub mod effects;
 pub mod figures;
 pub mod pack;
 pub mod resume;

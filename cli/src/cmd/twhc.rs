@@ -15,6 +15,7 @@ use crate::lab::twhc::{
 use crate::model::Model;
 use crate::output::{atomic, csv, plot};
 use crate::specimen::{Shape, Specimen};
+use dem_core::law::effects::{dispatch, EffectSet, WithLaw};
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -382,19 +383,42 @@ fn execute(
     started: Instant,
 ) -> Result<()> {
     let pool = crate::args::thread_pool(job.cfg.threads)?;
+    let go = Drive {
+        dir,
+        job: &job,
+        spec: &spec,
+        from,
+        started,
+    };
     pool.install(|| match job.precision.as_str() {
-        "f32" => drive::<f32>(dir, &job, &spec, from, started),
-        _ => drive::<f64>(dir, &job, &spec, from, started),
+        "f32" => dispatch::<f32, _>(&job.model.effects, go),
+        _ => dispatch::<f64, _>(&job.model.effects, go),
     })
 }
 
-/// Either geometry's test in progress.
-enum Run<R: Real> {
-    Annulus(Box<Annulus<R>>),
-    Plate(Box<Plate<R>>),
+/// A run waiting for its law's effect type (chosen once, by [`dispatch`]).
+struct Drive<'a> {
+    dir: &'a Path,
+    job: &'a Job,
+    spec: &'a Specimen,
+    from: Option<(Vec<u8>, Vec<u8>)>,
+    started: Instant,
 }
 
-impl<R: Real> Run<R> {
+impl<R: Real> WithLaw<R> for Drive<'_> {
+    type Out = Result<()>;
+    fn run<E: EffectSet<R>>(self) -> Result<()> {
+        drive::<R, E>(self.dir, self.job, self.spec, self.from, self.started)
+    }
+}
+
+/// Either geometry's test in progress.
+enum Run<R: Real, E: EffectSet<R>> {
+    Annulus(Box<Annulus<R, E>>),
+    Plate(Box<Plate<R, E>>),
+}
+
+impl<R: Real, E: EffectSet<R>> Run<R, E> {
     fn build(job: &Job, spec: &Specimen, from: Option<(Vec<u8>, Vec<u8>)>) -> Result<Self> {
         let m = &job.model;
         Ok(match (&job.plate, from) {
@@ -446,7 +470,7 @@ impl<R: Real> Run<R> {
     }
 }
 
-impl<R: Real> Stepper for Run<R> {
+impl<R: Real, E: EffectSet<R>> Stepper for Run<R, E> {
     /// A curve point: (pressure or sigma1, convergence), SI.
     type Event = (f64, f64);
     fn done(&self) -> bool {
@@ -470,7 +494,7 @@ impl<R: Real> Stepper for Run<R> {
     }
 }
 
-fn drive<R: Real>(
+fn drive<R: Real, E: EffectSet<R>>(
     dir: &Path,
     job: &Job,
     spec: &Specimen,
@@ -478,7 +502,7 @@ fn drive<R: Real>(
     started: Instant,
 ) -> Result<()> {
     let fresh = from.is_none();
-    let mut t = Run::<R>::build(job, spec, from)?;
+    let mut t = Run::<R, E>::build(job, spec, from)?;
     let resumed = (!fresh).then(|| ("twhc", Stepper::steps(&t)));
     let packed = job.packed.then_some(job.specimen.as_str());
     checkpoint::begin(dir, resumed, packed, || t.save(dir, job, started))?;

@@ -23,6 +23,7 @@ use crate::error::{CliError, Result};
 use crate::genesis::BOND_GAP;
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};
+use dem_core::law::effects::{Effect, EffectSet};
 use dem_core::measure;
 use dem_core::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -265,7 +266,7 @@ fn sector_extremes(
     chain
 }
 
-fn disk_list<R: Real>(w: &LabWorld<R>) -> Vec<(f64, f64, f64)> {
+fn disk_list<R: Real, E: Effect<R>>(w: &LabWorld<R, E>) -> Vec<(f64, f64, f64)> {
     w.disks()
         .iter()
         .map(|d| {
@@ -275,14 +276,14 @@ fn disk_list<R: Real>(w: &LabWorld<R>) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-fn mean_disk_diameter<R: Real>(w: &LabWorld<R>) -> f64 {
+fn mean_disk_diameter<R: Real, E: Effect<R>>(w: &LabWorld<R, E>) -> f64 {
     let n = w.disks().len().max(1) as f64;
     2.0 * w.disks().iter().map(|d| d.radius.f64()).sum::<f64>() / n
 }
 
 impl Membrane {
     /// The outermost disk of each sector about `centre` one mean disk diameter long.
-    pub fn new<R: Real>(w: &LabWorld<R>, centre: (f64, f64)) -> Self {
+    pub fn new<R: Real, E: Effect<R>>(w: &LabWorld<R, E>, centre: (f64, f64)) -> Self {
         let disks = disk_list(w);
         let b = disks
             .iter()
@@ -296,7 +297,7 @@ impl Membrane {
 
     /// Mean distance from `centre` of the centres of the disks the membrane loads (the hull
     /// of the chain), m: the radius the pressure acts at.
-    pub fn radius<R: Real>(&self, w: &LabWorld<R>, centre: (f64, f64)) -> f64 {
+    pub fn radius<R: Real, E: Effect<R>>(&self, w: &LabWorld<R, E>, centre: (f64, f64)) -> f64 {
         let d = w.disks();
         let points: Vec<(f64, f64)> = self
             .chain
@@ -382,7 +383,7 @@ fn mean_point(pts: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
 
 impl Gauge {
     /// The lining of the hole of nominal radius `a` (m) centred near `centre` (m).
-    pub fn new<R: Real>(w: &LabWorld<R>, centre: (f64, f64), a: f64) -> Self {
+    pub fn new<R: Real, E: Effect<R>>(w: &LabWorld<R, E>, centre: (f64, f64), a: f64) -> Self {
         let disks = disk_list(w);
         let sectors = ((2.0 * PI * a / mean_disk_diameter(w)).floor() as usize).max(8);
         let lining = sector_extremes(&disks, centre, sectors, |rho, r| -(rho - r));
@@ -422,7 +423,7 @@ impl Gauge {
     /// each read as the change of its distance from their centroid (now, and initially for
     /// the same disks). A direction reads the disks within 22.5 degrees of it and of its
     /// opposite (the nearest one where a window is empty).
-    pub fn read<R: Real>(&self, w: &LabWorld<R>) -> (f64, [f64; 4]) {
+    pub fn read<R: Real, E: Effect<R>>(&self, w: &LabWorld<R, E>) -> (f64, [f64; 4]) {
         let mut bonded = vec![false; w.disks().len()];
         for c in w.contacts() {
             if c.hist.bond.status == BondStatus::Intact {
@@ -538,7 +539,7 @@ pub struct Observer {
 
 impl Observer {
     /// Starts watching the hole of nominal radius `a` (m) at `centre` (m).
-    pub fn new<R: Real>(w: &LabWorld<R>, centre: (f64, f64), a: f64) -> Self {
+    pub fn new<R: Real, E: Effect<R>>(w: &LabWorld<R, E>, centre: (f64, f64), a: f64) -> Self {
         Observer {
             gauge: Gauge::new(w, centre, a),
             bonds: measure::bonds(w).intact,
@@ -549,7 +550,7 @@ impl Observer {
     }
 
     /// Stamps the bonds that broke since the last scan with `time` and `pressure`.
-    pub fn scan<R: Real>(&mut self, w: &LabWorld<R>, pressure: f64) {
+    pub fn scan<R: Real, E: Effect<R>>(&mut self, w: &LabWorld<R, E>, pressure: f64) {
         let mut broken = 0;
         for c in w.contacts() {
             if matches!(
@@ -585,7 +586,11 @@ impl Observer {
     }
 
     /// Records a curve point at loading pressure `pressure` (Pa).
-    pub fn record<R: Real>(&mut self, w: &LabWorld<R>, pressure: f64) -> TwhcPoint {
+    pub fn record<R: Real, E: Effect<R>>(
+        &mut self,
+        w: &LabWorld<R, E>,
+        pressure: f64,
+    ) -> TwhcPoint {
         self.scan(w, pressure);
         let (convergence, directions) = self.gauge.read(w);
         let t = measure::bonds(w);
@@ -811,8 +816,8 @@ pub struct AnnulusState {
 }
 
 /// One TWHC test on the annulus in progress.
-pub struct Annulus<R: Real> {
-    w: LabWorld<R>,
+pub struct Annulus<R: Real, E: Effect<R> = ()> {
+    w: LabWorld<R, E>,
     cfg: TwhcConfig,
     dt: f64,
     steps_per_point: u64,
@@ -830,16 +835,16 @@ fn annulus_shape(spec: &Specimen) -> Result<()> {
 }
 
 /// A lab world rebuilt from a checkpoint's world bytes for `spec`, with `walls` walls.
-fn restored_world<R: Real>(
+fn restored_world<R: Real, E: EffectSet<R>>(
     spec: &Specimen,
     model: &Model,
     threads: usize,
     world: &[u8],
     walls: usize,
-) -> Result<LabWorld<R>> {
+) -> Result<LabWorld<R, E>> {
     let n = spec.disks.len();
     let wc = WorldConfig::new(R::of(1e-9), R::ZERO);
-    let mut w = LabWorld::<R>::new(wc, model.law::<R>(), n, CONTACTS_PER_DISK * n)?;
+    let mut w = LabWorld::<R, E>::new(wc, model.law::<R, E>(), n, CONTACTS_PER_DISK * n)?;
     w.parallel = threads > 1;
     crate::checkpoint::restore_world(&mut w, world)?;
     if w.disks().len() != n || w.walls().len() != walls {
@@ -883,8 +888,8 @@ pub struct TwhcResult {
     pub last: triaxial::Snapshot,
 }
 
-fn result_of<R: Real>(
-    w: &LabWorld<R>,
+fn result_of<R: Real, E: Effect<R>>(
+    w: &LabWorld<R, E>,
     obs: &Observer,
     outer_radius: f64,
     particles: usize,
@@ -915,11 +920,11 @@ fn result_of<R: Real>(
     }
 }
 
-impl<R: Real> Annulus<R> {
+impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
     /// Builds the world from the annulus specimen, ready for the first tick.
     pub fn new(spec: &Specimen, model: &Model, cfg: &TwhcConfig) -> Result<Self> {
         annulus_shape(spec)?;
-        let mut w = build_world::<R>(spec, model, cfg.threads, cfg.seed)?;
+        let mut w = build_world::<R, E>(spec, model, cfg.threads, cfg.seed)?;
         set_time_step_with(&mut w, model, cfg.dt_safety)?;
         let membrane = Membrane::new(&w, (0.0, 0.0));
         let observer = Observer::new(&w, (0.0, 0.0), 0.5 * cfg.borehole);
@@ -947,11 +952,11 @@ impl<R: Real> Annulus<R> {
         st: AnnulusState,
     ) -> Result<Self> {
         annulus_shape(spec)?;
-        let w = restored_world::<R>(spec, model, cfg.threads, world, 0)?;
+        let w = restored_world::<R, E>(spec, model, cfg.threads, world, 0)?;
         Ok(Self::assemble(w, spec, cfg, st))
     }
 
-    fn assemble(w: LabWorld<R>, spec: &Specimen, cfg: &TwhcConfig, st: AnnulusState) -> Self {
+    fn assemble(w: LabWorld<R, E>, spec: &Specimen, cfg: &TwhcConfig, st: AnnulusState) -> Self {
         let dt = w.config.dt.f64();
         Annulus {
             steps_per_point: ((cfg.output_every / (cfg.pressure_rate * dt)).ceil() as u64).max(1),
@@ -964,7 +969,7 @@ impl<R: Real> Annulus<R> {
     }
 
     /// The world.
-    pub fn world(&self) -> &LabWorld<R> {
+    pub fn world(&self) -> &LabWorld<R, E> {
         &self.w
     }
 
@@ -1128,7 +1133,7 @@ impl<R: Real> Annulus<R> {
     }
 }
 
-impl<R: Real> Annulus<R> {
+impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
     /// Whether the run has ended (a stop rule, or an instability).
     pub fn done(&self) -> bool {
         matches!(self.st.phase, Phase::Done(_) | Phase::Unstable(_))
@@ -1150,8 +1155,8 @@ pub struct PlateState {
 }
 
 /// The biaxial test of a plate with a central hole, watched by the TWHC observer.
-pub struct Plate<R: Real> {
-    t: triaxial::Test<R>,
+pub struct Plate<R: Real, E: Effect<R> = ()> {
+    t: triaxial::Test<R, E>,
     observer: Observer,
     particles: usize,
 }
@@ -1165,7 +1170,7 @@ fn plate_centre(spec: &Specimen) -> Result<(f64, f64)> {
     }
 }
 
-impl<R: Real> Plate<R> {
+impl<R: Real, E: EffectSet<R>> Plate<R, E> {
     /// Builds the compression test of the plate `spec` with its hole of nominal diameter
     /// `borehole` (m).
     pub fn new(
@@ -1176,7 +1181,7 @@ impl<R: Real> Plate<R> {
         borehole: f64,
     ) -> Result<Self> {
         let centre = plate_centre(spec)?;
-        let t = triaxial::Test::<R>::new(spec, model, cfg, controls)?;
+        let t = triaxial::Test::<R, E>::new(spec, model, cfg, controls)?;
         let observer = Observer::new(t.world(), centre, 0.5 * borehole);
         Ok(Plate {
             t,
@@ -1195,7 +1200,7 @@ impl<R: Real> Plate<R> {
         st: PlateState,
     ) -> Result<Self> {
         plate_centre(spec)?;
-        let t = triaxial::Test::<R>::resume(spec, model, cfg, controls, world, st.test)?;
+        let t = triaxial::Test::<R, E>::resume(spec, model, cfg, controls, world, st.test)?;
         Ok(Plate {
             t,
             observer: st.observer,
@@ -1204,7 +1209,7 @@ impl<R: Real> Plate<R> {
     }
 
     /// The world.
-    pub fn world(&self) -> &LabWorld<R> {
+    pub fn world(&self) -> &LabWorld<R, E> {
         self.t.world()
     }
 
@@ -1257,7 +1262,7 @@ impl<R: Real> Plate<R> {
     }
 }
 
-impl<R: Real> Plate<R> {
+impl<R: Real, E: EffectSet<R>> Plate<R, E> {
     /// Whether the run has ended.
     pub fn done(&self) -> bool {
         self.t.done()
