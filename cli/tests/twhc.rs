@@ -108,7 +108,8 @@ fn elastic_convergence_matches_lame_in_plane_stress_within_15_percent() {
     ]);
     let s = summary(&u);
     let (e, nu) = (num(&s, "youngs_modulus_mpa"), num(&s, "poisson_ratio"));
-    // Well inside the elastic range (failure is near 7 MPa at this resolution).
+    // Well inside the elastic range (failure is near 5 MPa at this resolution), at twice the
+    // default rate: the elastic convergence is the same within 0.1 % (docs/twhc.md).
     run_ok(&[
         "twhc",
         "--specimen",
@@ -117,6 +118,8 @@ fn elastic_convergence_matches_lame_in_plane_stress_within_15_percent() {
         "3",
         "--output-every",
         "0.1",
+        "--pressure-rate",
+        "25",
         "--threads",
         "1",
         "--out",

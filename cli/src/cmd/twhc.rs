@@ -21,9 +21,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Default rate of the external pressure, MPa/s: quasi-static at `--rmin 1` (docs/twhc.md:
-/// halving it changes the elastic convergence and the failure pressure by less than the
-/// scatter between specimens).
-pub const DEFAULT_PRESSURE_RATE: f64 = 25.0;
+/// 25 -> 12.5 -> 6.25 MPa/s changed the elastic convergence by +0.1 % and +0.1 %, the failure
+/// pressure by -29 % and then 0 %: the damage before failure needs the time).
+pub const DEFAULT_PRESSURE_RATE: f64 = 12.5;
 /// Default confining stress of the plate, MPa: at 1 MPa shear bands through the whole plate
 /// hide the breakouts of the coarse specimens.
 pub const DEFAULT_PLATE_CONFINING: f64 = 3.0;
