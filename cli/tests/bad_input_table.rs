@@ -22,7 +22,7 @@ fn scratch(name: &str) -> PathBuf {
 /// one error line mentioning each of `mentions`, and no output folder.
 fn rejects_in(dir: &Path, args: &[&str], mentions: &[&str]) {
     let mut all: Vec<&str> = args.to_vec();
-    if matches!(args[0], "triaxial" | "uniaxial" | "pack") && !args.contains(&"--out") {
+    if matches!(args[0], "triaxial" | "uniaxial" | "pack" | "twhc") && !args.contains(&"--out") {
         all.extend(["--out", "result"]);
     }
     let out = Command::new(env!("CARGO_BIN_EXE_dem-cli"))
@@ -489,4 +489,94 @@ fn c02_a_world_beyond_the_memory_is_refused_with_what_it_needs() {
         check_memory(n, need, None).is_ok(),
         "unknown memory: no refusal"
     );
+}
+
+// ---- TWHC (`twhc`) ----
+
+#[test]
+fn t01_borehole_not_smaller_than_the_specimen() {
+    rejects(
+        &["twhc", "--borehole", "70"],
+        &["--borehole (mm)", "70", "below --outer"],
+    );
+    rejects(
+        &["twhc", "--borehole", "63.5"],
+        &["--borehole (mm)", "63.5"],
+    );
+    rejects(
+        &["twhc", "--geometry", "plate", "--borehole", "64"],
+        &["--borehole (mm)", "64", "smaller side"],
+    );
+}
+
+#[test]
+fn t02_negative_or_non_finite_pressure_rate_hold() {
+    rejects(
+        &["twhc", "--pressure-max", "-5"],
+        &["--pressure-max (MPa)", "-5"],
+    );
+    rejects(
+        &["twhc", "--pressure-rate", "-1"],
+        &["--pressure-rate (MPa/s)", "-1"],
+    );
+    rejects(
+        &["twhc", "--pressure-rate", "NaN"],
+        &["--pressure-rate (MPa/s)", "NaN"],
+    );
+    rejects(&["twhc", "--hold", "-2"], &["--hold (MPa)", "-2"]);
+    rejects(&["twhc", "--hold-time", "0"], &["--hold-time (s)", "0"]);
+    rejects(
+        &["twhc", "--geometry", "plate", "--confining", "-1"],
+        &["--confining (MPa)", "-1"],
+    );
+}
+
+#[test]
+fn t03_hold_above_the_maximum_or_too_few_points() {
+    rejects(
+        &["twhc", "--hold", "80"],
+        &["--hold (MPa)", "80", "--pressure-max"],
+    );
+    rejects(
+        &["twhc", "--output-every", "20"],
+        &["--output-every (MPa)", "at least 10 points"],
+    );
+}
+
+#[test]
+fn t04_a_hole_smaller_than_4_mean_disk_diameters() {
+    // At rmin 1 mm and rratio 1.66 the mean disk diameter is 2.66 mm: 10.64 mm at least,
+    // refused before genesis.
+    rejects(
+        &["twhc", "--borehole", "8", "--rmin", "1"],
+        &["--borehole (mm)", "8", "4 mean disk diameters", "10.640"],
+    );
+    // An annulus file whose hole is too small for its disks: refused once read.
+    let d = with_file(
+        "annulus",
+        "a.txt",
+        b"# dem specimen v1\nshape = annulus\nouter_mm = 63.5\ninner_mm = 8\nseed = 1\nrmin_mm = 1\nrratio = 1.66\nporosity = 0.16\nemod_mpa = 1000\ndisks = 1\nx_mm y_mm r_mm\n20 0 1.2\n",
+    );
+    rejects_in(
+        &d,
+        &["twhc", "--specimen", "a.txt"],
+        &["--borehole (mm)", "8", "4 mean disk diameters"],
+    );
+}
+
+#[test]
+fn t05_flags_of_the_other_geometry() {
+    rejects(
+        &["twhc", "--confining", "2"],
+        &["--confining", "--geometry plate"],
+    );
+    rejects(
+        &["twhc", "--strain-rate", "0.1"],
+        &["--strain-rate", "--geometry plate"],
+    );
+    rejects(
+        &["twhc", "--geometry", "plate", "--hold", "5"],
+        &["--hold", "annulus"],
+    );
+    rejects(&["twhc", "--geometry", "disk"], &["disk"]);
 }

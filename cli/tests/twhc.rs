@@ -1,7 +1,7 @@
 //! `dem-cli twhc` against closed forms, through the binary: in the elastic range the annulus's
 //! mean borehole convergence is Lame's (plane stress) with E and nu measured on the same block
 //! in an unconfined biaxial test; the plate with a hole under unequal stresses breaks out at
-//! the sides facing the minor stress (Kirsch); bad input is refused with exit code 2.
+//! the sides facing the minor stress (Kirsch). Its bad input is in bad_input_table.rs (T rows).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -197,96 +197,4 @@ fn plate_breaks_out_at_the_sides_facing_the_minor_stress_as_kirsch_says() {
         .unwrap();
     let (c0, c90): (f64, f64) = (row[4].parse().unwrap(), row[6].parse().unwrap());
     assert!(c90 > 0.0 && c90 > c0, "0 deg {c0} mm, 90 deg {c90} mm");
-}
-
-/// Runs `twhc` with `args` in a fresh folder and checks exit code 2, one error line naming
-/// each of `mentions`, and no output folder.
-fn refused(args: &[&str], mentions: &[&str]) {
-    let d = scratch("refused");
-    let out = bin()
-        .arg("twhc")
-        .args(args)
-        .args(["--out", "result"])
-        .current_dir(&d)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    let line = err.lines().find(|l| l.starts_with("error")).unwrap();
-    for m in mentions {
-        assert!(line.contains(m), "{args:?}: {line:?} should name {m:?}");
-    }
-    assert!(!d.join("result").exists(), "{args:?}: output folder left");
-}
-
-// One test per row of docs/bad-input.md's `twhc` table; the names start with the row's id.
-
-#[test]
-fn t01_borehole_not_smaller_than_the_specimen() {
-    refused(
-        &["--borehole", "70"],
-        &["--borehole (mm)", "70", "below --outer"],
-    );
-    refused(&["--borehole", "63.5"], &["--borehole (mm)", "63.5"]);
-    refused(
-        &["--geometry", "plate", "--borehole", "64"],
-        &["--borehole (mm)", "64"],
-    );
-}
-
-#[test]
-fn t02_negative_or_non_finite_pressure_rate_hold() {
-    refused(&["--pressure-max", "-5"], &["--pressure-max (MPa)", "-5"]);
-    refused(
-        &["--pressure-rate", "-1"],
-        &["--pressure-rate (MPa/s)", "-1"],
-    );
-    refused(
-        &["--pressure-rate", "NaN"],
-        &["--pressure-rate (MPa/s)", "NaN"],
-    );
-    refused(&["--hold", "-2"], &["--hold (MPa)", "-2"]);
-    refused(&["--hold-time", "0"], &["--hold-time (s)", "0"]);
-    refused(
-        &["--geometry", "plate", "--confining", "-1"],
-        &["--confining (MPa)", "-1"],
-    );
-}
-
-#[test]
-fn t03_hold_above_the_maximum_or_too_few_points() {
-    refused(&["--hold", "80"], &["--hold (MPa)", "80", "--pressure-max"]);
-    refused(
-        &["--output-every", "20"],
-        &["--output-every (MPa)", "at least 10 points"],
-    );
-}
-
-#[test]
-fn t04_a_hole_smaller_than_4_mean_disk_diameters() {
-    // At rmin 1 mm and rratio 1.66 the mean disk diameter is 2.66 mm: 10.64 mm at least.
-    refused(
-        &["--borehole", "8", "--rmin", "1"],
-        &["--borehole (mm)", "8", "4 mean disk diameters", "10.640"],
-    );
-    // A specimen file too coarse for its hole: refused after reading it, still before output.
-    let block = square_block().display().to_string();
-    refused(
-        &["--specimen", &block, "--borehole", "8"],
-        &["--borehole (mm)", "8", "4 mean disk diameters"],
-    );
-}
-
-#[test]
-fn t05_flags_of_the_other_geometry() {
-    refused(&["--confining", "2"], &["--confining", "--geometry plate"]);
-    refused(
-        &["--strain-rate", "0.1"],
-        &["--strain-rate", "--geometry plate"],
-    );
-    refused(
-        &["--geometry", "plate", "--hold", "5"],
-        &["--hold", "annulus"],
-    );
-    refused(&["--geometry", "disk"], &["disk"]);
 }
