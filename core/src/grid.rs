@@ -41,19 +41,29 @@ impl<R: Real, S: Storage> Grid<R, S> {
             self.cell_start.clear();
             return Ok(());
         }
+        // A diverged run can hand over non-finite positions between two of its driver's
+        // stability checks: the box spans the finite ones only and the others are clamped
+        // into edge cells, so the search stays in bounds until the driver stops the run.
         let (mut x0, mut y0, mut x1, mut y1) = (R::MAX, R::MAX, -R::MAX, -R::MAX);
         for d in disks {
-            x0 = x0.min(d.pos.x());
-            y0 = y0.min(d.pos.y());
-            x1 = x1.max(d.pos.x());
-            y1 = y1.max(d.pos.y());
+            let (x, y) = (d.pos.x(), d.pos.y());
+            if x.f64().is_finite() && y.f64().is_finite() {
+                x0 = x0.min(x);
+                y0 = y0.min(y);
+                x1 = x1.max(x);
+                y1 = y1.max(y);
+            }
+        }
+        if x0 > x1 {
+            (x0, y0, x1, y1) = (R::ZERO, R::ZERO, R::ZERO, R::ZERO);
         }
         let cap = self.cell_start.capacity().max(1);
         let mut h = min_cell;
         let (mut nx, mut ny);
         loop {
-            nx = ((x1 - x0) / h).f64() as usize + 1;
-            ny = ((y1 - y0) / h).f64() as usize + 1;
+            // Capped before the cast, so a disk flung far away widens cells, never overflows.
+            nx = ((x1 - x0) / h).f64().min(cap as f64) as usize + 1;
+            ny = ((y1 - y0) / h).f64().min(cap as f64) as usize + 1;
             if nx.saturating_mul(ny) <= cap {
                 break;
             }

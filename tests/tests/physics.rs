@@ -441,3 +441,21 @@ fn regression_f32_wall_keeps_sub_ulp_motion() {
         "moved {travelled} m for 2e-4 m"
     );
 }
+
+/// A run that diverges between two of its driver's stability checks hands the neighbour
+/// search NaN and infinite positions; the step must go on (the driver then stops the run with
+/// exit 3), not panic on an out-of-range cell index (seen in a twhc run before its
+/// membrane fix).
+#[test]
+fn regression_non_finite_positions_do_not_panic_the_neighbour_search() {
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300] {
+        let mut w = bonded_cluster::<f64>(4, 4, 1e-3, 1e-5, 0.0, 1);
+        w.step().unwrap();
+        w.disks_mut()[5].pos = point::<f64>(bad, 0.01);
+        w.disks_mut()[6].pos = point::<f64>(0.002, bad);
+        for _ in 0..3 {
+            w.step()
+                .expect("a step with non-finite positions is not a capacity error");
+        }
+    }
+}
