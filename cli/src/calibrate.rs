@@ -2,11 +2,14 @@
 //! parameter (with the one tied to it) mapped from the optimiser's unit interval to its
 //! physical range, on a log scale for moduli and strengths (docs/calibration.md).
 //!
-//! The knob list is data, so that a new kind of knob (an effect's value, once the effects land)
-//! is one more [`Target`] variant and one more row, not a new optimiser.
+//! The knob list is data. An effect's value is a knob like a parameter (the model sets and
+//! reads both by name), searched on a linear scale over the effect's documented range, whose
+//! lower end 0 is "off": the registry supplies every effect, so a new effect is fittable
+//! without an edit here.
 
 use crate::error::{CliError, Result};
 use crate::model::{Model, PARAMS};
+use dem_core::law::effects::EFFECTS;
 use serde::{Deserialize, Serialize};
 
 /// What a knob moves.
@@ -61,9 +64,13 @@ const FITTABLE: &[(&str, Option<&str>, f64, f64, bool)] = &[
 /// friction from the residual stage).
 pub const DEFAULT_FIT: &[&str] = &["emod", "kratio", "pb_ten", "pb_coh", "fric"];
 
-/// The names `--fit` accepts, comma-separated.
+/// The names `--fit` accepts, comma-separated: the parameters, then the effects.
 pub fn accepted() -> String {
-    FITTABLE.iter().map(|f| f.0).collect::<Vec<_>>().join(", ")
+    let params = FITTABLE.iter().map(|f| f.0);
+    params
+        .chain(EFFECTS.iter().map(|d| d.name))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The knobs for `--fit p1,p2,...` (the default set when `fit` is empty).
@@ -75,6 +82,23 @@ pub fn knobs(fit: &[String]) -> Result<Vec<Knob>> {
     };
     let mut out: Vec<Knob> = Vec::new();
     for n in names {
+        if out.iter().any(|k| k.name == n) {
+            return Err(CliError::bad("--fit", n, "each name once"));
+        }
+        if let Some(d) = EFFECTS.iter().find(|d| d.name == n) {
+            out.push(Knob {
+                name: d.name.into(),
+                unit: d.info.unit.into(),
+                lo: d.info.min,
+                hi: d.info.max,
+                log: false,
+                target: Target::Param {
+                    name: d.name.into(),
+                    tied: None,
+                },
+            });
+            continue;
+        }
         let Some(&(name, tied, lo, hi, log)) = FITTABLE.iter().find(|f| f.0 == n) else {
             let why = match FITTABLE.iter().find(|f| f.1 == Some(n)) {
                 Some(f) => format!(" ({n} is tied to {} and moves with it)", f.0),
@@ -86,9 +110,6 @@ pub fn knobs(fit: &[String]) -> Result<Vec<Knob>> {
                 &format!("a comma-separated list of {}{why}", accepted()),
             ));
         };
-        if out.iter().any(|k| k.name == name) {
-            return Err(CliError::bad("--fit", n, "each name once"));
-        }
         let unit = PARAMS
             .iter()
             .find(|p| p.name == name)
@@ -231,5 +252,20 @@ mod tests {
         let e = knobs(&["pb_emod".into()]).unwrap_err().to_string();
         assert!(e.contains("tied to emod"), "{e}");
         assert!(knobs(&["fric".into(), "fric".into()]).is_err());
+    }
+
+    #[test]
+    fn an_effect_is_a_linear_knob_over_its_documented_range_from_off() {
+        for d in EFFECTS {
+            let k = &knobs(&[d.name.into()]).unwrap()[0];
+            assert_eq!((k.lo, k.hi, k.log), (0.0, d.info.max, false), "{}", d.name);
+            let start = Model::preset("sandstone-10").unwrap();
+            let m = model_at(std::slice::from_ref(k), &start, &[0.25]).unwrap();
+            assert_eq!(m.get(d.name), Some(0.25 * d.info.max), "{}", d.name);
+            assert_eq!(k.get(&m), 0.25 * d.info.max);
+        }
+        let e = knobs(&["softening".into(), "softening".into()]).unwrap_err();
+        assert!(e.to_string().contains("each name once"), "{e}");
+        assert!(accepted().contains("strength_scatter"));
     }
 }

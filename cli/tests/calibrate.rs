@@ -303,6 +303,50 @@ fn the_knobs_stay_within_their_bounds() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// `--effect NAME` (no start) makes the effect a knob: linear over its documented range from
+/// 0 (off), searched from 0, next to the `--fit` parameters; the fitted value reaches the
+/// model file, and `--model` reads it back as the same effect.
+#[test]
+fn an_effect_named_with_effect_is_fitted_over_its_range() {
+    let d = scratch("effect-knob");
+    let camp = campaign(&d, &["softening=3"], &["1"]);
+    let out = d.join("fit");
+    let mut args = calibrate_args(&camp, &out, "pb_ten", "6", "1");
+    args.extend(["--effect".to_string(), "softening".to_string()]);
+    let j = json(&ok(bin().args(&args).output().unwrap(), "calibrate"));
+    let k = knob(&j, "softening");
+    assert_eq!(k["lower"].as_f64(), Some(0.0), "{k}");
+    let info = dem_core::law::effects::EFFECTS
+        .iter()
+        .find(|e| e.name == "softening")
+        .unwrap()
+        .info;
+    assert_eq!(k["upper"].as_f64(), Some(info.max), "{k}");
+    assert_within_bounds(&out, &j);
+    let text = std::fs::read_to_string(out.join("evaluations.csv")).unwrap();
+    let col = 3 + 1;
+    let tried: Vec<f64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(col).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(tried[0], 0.0, "searched from off");
+    assert!(
+        tried.iter().any(|&v| v > 0.0),
+        "the effect was moved: {tried:?}"
+    );
+    let fitted = k["fitted"].as_f64().unwrap();
+    let file = std::fs::read_to_string(out.join("model.toml")).unwrap();
+    let m = dem_cli::model::Model::from_toml(
+        &file,
+        dem_cli::model::Model::preset("sandstone-10").unwrap(),
+        "model.toml",
+    )
+    .unwrap();
+    assert_eq!(m.get("softening"), Some(fitted), "{file}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 fn refused(args: &[&str], cwd: &Path, mentions: &[&str]) {
     let out = bin().args(args).current_dir(cwd).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
@@ -341,6 +385,16 @@ fn bad_input_is_refused_with_exit_2_before_any_folder_is_made() {
         &["--fit", "density", "emod, kratio, pb_ten"],
     );
     refused(&with(&["--fit", "pb_emod"]), &d, &["--fit", "tied to emod"]);
+    refused(
+        &with(&["--effect", "glue"]),
+        &d,
+        &["--effect", "glue", "softening, rolling"],
+    );
+    refused(
+        &with(&["--effect", "softening=99"]),
+        &d,
+        &["softening", "99"],
+    );
     refused(
         &with(&["--budget", "0"]),
         &d,

@@ -41,7 +41,8 @@ pub struct CalibrateArgs {
     #[command(flatten)]
     pub campaign: CampaignArgs,
     /// The parameters to fit, comma-separated (default emod,kratio,pb_ten,pb_coh,fric; emod
-    /// moves pb_emod and kratio moves pb_kratio with it).
+    /// moves pb_emod and kratio moves pb_kratio with it). Effects may be named too; every
+    /// `--effect NAME[=START]` given here is fitted as well, from START (default 0).
     #[arg(long, value_name = "P1,P2,...", value_delimiter = ',')]
     pub fit: Vec<String>,
     /// Most evaluations (each one runs every test of the campaign).
@@ -135,11 +136,40 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let c = &a.campaign;
     c.validate()?;
     a.run.validate()?;
-    let start = a.model.resolve()?;
-    // Effect values join as knobs here once the effects land (`--effect NAME[=START]`: a
-    // `Target::Effect` knob per effect, its bounds from the effect's documented range, its
-    // start applied to `start`); the optimiser, the cache and the outputs take any knob.
-    let knobs = calibrate::knobs(&a.fit)?;
+    // `--effect NAME[=START]` asks for the effect to be fitted, from START (from 0, off, when
+    // no value is given): it joins the `--fit` list, and START goes into the starting model.
+    let (mut model_args, mut fit) = (a.model.clone(), a.fit.clone());
+    if fit.is_empty() {
+        fit = calibrate::DEFAULT_FIT
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    }
+    model_args.effects.clear();
+    for e in &a.model.effects {
+        let name = e.split_once('=').map_or(e.as_str(), |(n, _)| n).trim();
+        if e.contains('=') {
+            model_args.effects.push(e.clone());
+        } else if !dem_core::law::effects::EFFECTS
+            .iter()
+            .any(|d| d.name == name)
+        {
+            let names: Vec<&str> = dem_core::law::effects::EFFECTS
+                .iter()
+                .map(|d| d.name)
+                .collect();
+            return Err(CliError::bad(
+                "--effect",
+                name,
+                &format!("one of {}", names.join(", ")),
+            ));
+        }
+        if !fit.iter().any(|f| f.trim() == name) {
+            fit.push(name.to_string());
+        }
+    }
+    let start = model_args.resolve()?;
+    let knobs = calibrate::knobs(&fit)?;
     for k in &knobs {
         k.check_start(&start)?;
     }
