@@ -531,6 +531,23 @@ fn a_calibration_killed_with_sigkill_resumes_to_the_same_bytes() {
     assert!(stopped.join("checkpoint.bin").is_file());
     let partial = std::fs::read_to_string(stopped.join("calibrate.json")).unwrap();
     assert!(partial.contains("\"complete\": false"), "{partial}");
+    // Bad-input row K07: a campaign file changed since the start is refused (exit 2, one
+    // line naming it) and the folder is left as it was, resumable once the file is back.
+    let original = std::fs::read(&camp).unwrap();
+    let before = tree(&stopped);
+    std::fs::write(&camp, [&original[..], b"# edited\n"].concat()).unwrap();
+    let refused_resume = bin().arg("resume").arg(&stopped).output().unwrap();
+    let err = String::from_utf8_lossy(&refused_resume.stderr);
+    assert_eq!(refused_resume.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("changed since the calibration started"),
+        "{err}"
+    );
+    assert!(
+        tree(&stopped) == before,
+        "a refused resume touched the folder"
+    );
+    std::fs::write(&camp, &original).unwrap();
     ok(
         bin().arg("resume").arg(&stopped).output().unwrap(),
         "resume",
