@@ -545,7 +545,7 @@ fn packing_rejected(name: &str, bytes: Option<&[u8]>, mentions: &[&str]) {
 }
 
 #[test]
-fn p01_to_p07_bad_packings() {
+fn p01_to_p06_bad_packings() {
     packing_rejected("pack-missing", None, &["--packing", "p.txt", "readable"]);
     packing_rejected("pack-empty", Some(b""), &["no disks"]);
     packing_rejected("pack-comments", Some(b"# nothing\n\n"), &["no disks"]);
@@ -571,6 +571,33 @@ fn p01_to_p07_bad_packings() {
         &["centre x", "inside the box"],
     );
     packing_rejected("pack-fields", Some(b"0.01 0.01\n"), &["2 fields", "x y r"]);
+}
+
+/// P07: a file too big to be a packing is refused by its size before it is read (a sparse
+/// file, so the test writes nothing), and a packing of one disk more than the capacity is
+/// refused at that disk.
+#[test]
+fn p07_a_huge_packing_or_one_disk_too_many() {
+    let d = scratch("pack-huge");
+    let cap = dem_cli::specimen::MAX_DISKS;
+    let f = std::fs::File::create(d.join("p.txt")).unwrap();
+    f.set_len(80 * cap as u64 + 1).unwrap();
+    drop(f);
+    rejects_in(
+        &d,
+        &["bench", "--packing", "p.txt", "--steps", "1"],
+        &["--packing", "bytes", "a file of at most"],
+    );
+    let line = "0.01 0.01 0.0001\n";
+    let text = line.repeat(cap + 1);
+    let e = dem_cli::bench::parse_packing(&text, "big")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("one disk too many") && e.contains(&cap.to_string()),
+        "{e}"
+    );
+    assert!(dem_cli::bench::parse_packing(&line.repeat(3), "small").is_ok());
 }
 
 // ---- Resource limits ----
