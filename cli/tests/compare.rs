@@ -259,6 +259,51 @@ fn a_test_with_too_few_points_is_refused() {
     );
 }
 
+/// Rows W01-W06 of docs/bad-input.md: a missing, empty or binary file, NaN, strains in per
+/// cent, a duplicated column.
+#[test]
+fn missing_empty_binary_nan_per_cent_and_duplicated_columns_are_refused() {
+    let dir = scratch("missing-file");
+    let (code, _, err) = dem(
+        &dir,
+        &["compare", "--measured", "none.csv", "--out", "result"],
+    );
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("none.csv") && err.contains("cannot read"),
+        "{err}"
+    );
+    assert!(!dir.join("result").exists());
+    rejects("empty", "", &["bad.csv:1", "missing column test"]);
+    rejects(
+        "binary",
+        "\u{0}\u{1}\u{2}\u{3}",
+        &["bad.csv:1", "missing column test"],
+    );
+    rejects(
+        "nan",
+        &format!("{HEAD}{}t,triaxial,2,0.01,NaN\n", rows(6)),
+        &["bad.csv:8", "column 5", "NaN", "out of range"],
+    );
+    rejects(
+        "per-cent",
+        &format!("{HEAD}t,triaxial,2,1.5,3\n{}", rows(6)),
+        &["bad.csv:2", "axial_strain", "1.5", "not per cent"],
+    );
+    rejects(
+        "duplicated-column",
+        &format!(
+            "test,kind,confining_mpa,axial_strain,deviatoric_mpa,deviatoric_mpa\n{}",
+            rows(6).replace('\n', ",1\n")
+        ),
+        &[
+            "bad.csv:1",
+            "deviatoric_mpa appears twice",
+            "columns 5 and 6",
+        ],
+    );
+}
+
 #[test]
 fn twhc_rows_are_read_but_not_yet_compared() {
     let mut text = String::from("test,kind,confining_mpa,pressure_mpa,convergence_mm\n");

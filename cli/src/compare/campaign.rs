@@ -243,7 +243,7 @@ pub fn read_all(files: &[std::path::PathBuf], keep: &[String]) -> Result<Vec<Mea
     if let Some(Measured::Twhc(t)) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
         return Err(CliError::Input(format!(
             "{}:{}: test {:?} is a twhc test: comparing TWHC convergence is not supported yet \
-             (it needs the twhc test command); leave it out with --test",
+             (run `dem-cli twhc` and compare its curve.csv by eye for now); leave it out with --test",
             t.origin.file, t.origin.line, t.name
         )));
     }
@@ -360,6 +360,17 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
     };
     let header = rdr.headers().map_err(csv_err)?.clone();
     let names: Vec<String> = header.iter().map(|h| h.trim().to_string()).collect();
+    // A duplicated column would be read from one of its copies and the other ignored.
+    for (j, n) in names.iter().enumerate() {
+        if let Some(i) = names[..j].iter().position(|m| m == n) {
+            let line = rdr.position().line().saturating_sub(1).max(1);
+            return Err(CliError::Input(format!(
+                "{file}:{line}: column {n} appears twice (columns {} and {}): each column once",
+                i + 1,
+                j + 1
+            )));
+        }
+    }
     let index = names
         .iter()
         .enumerate()
