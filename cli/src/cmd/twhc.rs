@@ -15,7 +15,7 @@ use crate::lab::twhc::{
 use crate::model::Model;
 use crate::output::{atomic, csv, plot};
 use crate::specimen::{Shape, Specimen};
-use dem_core::law::effects::{dispatch, EffectSet, WithLaw};
+use dem_core::law::effects::{EffectSet, WithLaw};
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -390,13 +390,11 @@ fn execute(
         from,
         started,
     };
-    pool.install(|| match job.precision.as_str() {
-        "f32" => dispatch::<f32, _>(&job.model.effects, go),
-        _ => dispatch::<f64, _>(&job.model.effects, go),
-    })
+    pool.install(|| crate::lab::with_law(&job.precision, &job.model.effects, go))
 }
 
-/// A run waiting for its law's effect type (chosen once, by [`dispatch`]).
+/// A run waiting for its precision and its law's effect type (chosen once, by
+/// [`crate::lab::with_law`]).
 struct Drive<'a> {
     dir: &'a Path,
     job: &'a Job,

@@ -8,6 +8,7 @@ use crate::error::{CliError, Result};
 use crate::genesis::BOND_GAP;
 use crate::model::Model;
 use crate::specimen::Specimen;
+use dem_core::law::effects::{dispatch, EffectValues, WithLaw};
 use dem_core::measure;
 use dem_core::prelude::*;
 
@@ -100,6 +101,18 @@ pub fn build_world<R: Real, E: EffectSet<R>>(
     }
     w.install_bonds(R::of(BOND_GAP * spec.rmin_si()), seed)?;
     Ok(w)
+}
+
+/// Runs `v` in the precision named `precision` (`f32`, else f64) with the law's effect type
+/// for `effects`: both chosen here, once per run, so the step loop inside is monomorphised.
+pub fn with_law<O, V>(precision: &str, effects: &EffectValues, v: V) -> O
+where
+    V: WithLaw<f32, Out = O> + WithLaw<f64, Out = O>,
+{
+    match precision {
+        "f32" => dispatch::<f32, _>(effects, v),
+        _ => dispatch::<f64, _>(effects, v),
+    }
 }
 
 /// Adds the four walls of a `width x height` box (m) with its lower-left corner at the origin:
