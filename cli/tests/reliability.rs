@@ -439,6 +439,70 @@ fn a_twhc_run_killed_with_sigkill_resumes_to_the_same_bytes() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// Ctrl-C on twhc: a checkpoint, outputs marked incomplete, exit 130; the resume then ends
+/// with the bytes of a run never stopped.
+#[test]
+fn ctrl_c_on_twhc_checkpoints_marks_the_outputs_incomplete_and_exits_130() {
+    let d = scratch("twhc-sigint");
+    let (whole, stopped) = (d.join("whole"), d.join("stopped"));
+    let mut child = bin()
+        .args(twhc_args(&stopped, "1", false))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for_checkpoints(&mut child, &stopped, 2);
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("interrupted at step") && err.contains("dem-cli resume"),
+        "{err}"
+    );
+    assert!(stopped.join("checkpoint.bin").exists());
+    let s = std::fs::read_to_string(stopped.join("summary.json")).unwrap();
+    assert!(s.contains("\"complete\": false"), "{s}");
+    let out = bin().arg("resume").arg(&stopped).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    run_to_end(&twhc_args(&whole, "1", false));
+    assert_same_run(&whole, &stopped, &["wall_seconds"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A twhc run forced unstable (a time step 3 x the critical one): exit 3, the message names
+/// the step, the cause and the fix, and no NaN reaches its files.
+#[test]
+fn an_unstable_twhc_run_stops_with_exit_3_and_writes_no_nan() {
+    let d = scratch("twhc-unstable");
+    let dir = d.join("run");
+    let mut args = twhc_args(&dir, "1", false);
+    args.extend(["--dt-safety".to_string(), "3".to_string()]);
+    let o = bin().args(&args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    let line = err.lines().find(|l| l.starts_with("error")).unwrap();
+    for m in ["unstable at step", "Likely cause", "Fix", "--dt-safety"] {
+        assert!(line.contains(m), "{line:?} should mention {m:?}");
+    }
+    for f in ["curve.csv", "summary.json", "broken_bonds.csv"] {
+        if dir.join(f).exists() {
+            assert_no_nan(&dir.join(f));
+        }
+    }
+    let s = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(s.contains("\"complete\": false"), "{s}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
 #[test]
 fn a_twhc_run_gives_the_same_bytes_on_1_and_2_threads() {
     let d = scratch("twhc-threads");
