@@ -239,17 +239,18 @@ fn killed_run_resumes_to_the_same_bytes(name: &str, extra: &[&str]) {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-#[test]
-fn ctrl_c_checkpoints_marks_the_outputs_incomplete_and_exits_130() {
-    let d = scratch("sigint");
+/// Ctrl-C once the run in `stopped` has checkpointed `checkpoints` times: exit 130, the
+/// message, a checkpoint kept, outputs marked incomplete; then `resume` ends it with the bytes
+/// of the same run, made in `whole`, never stopped.
+fn interrupt_then_resume(args: impl Fn(&Path) -> Vec<String>, d: &Path, checkpoints: usize) {
     let (whole, stopped) = (d.join("whole"), d.join("stopped"));
     let mut child = bin()
-        .args(ucs_args(&stopped, "1"))
+        .args(args(&stopped))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    wait_for_checkpoints(&mut child, &stopped, 1);
+    wait_for_checkpoints(&mut child, &stopped, checkpoints);
     let kill = Command::new("kill")
         .args(["-INT", &child.id().to_string()])
         .status()
@@ -271,10 +272,16 @@ fn ctrl_c_checkpoints_marks_the_outputs_incomplete_and_exits_130() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    run_to_end(&ucs_args(&whole, "1"));
+    run_to_end(&args(&whole));
     assert_same_run(&whole, &stopped, &["wall_seconds"]);
     let s = std::fs::read_to_string(stopped.join("summary.json")).unwrap();
     assert!(s.contains("\"complete\": true"), "{s}");
+}
+
+#[test]
+fn ctrl_c_checkpoints_marks_the_outputs_incomplete_and_exits_130() {
+    let d = scratch("sigint");
+    interrupt_then_resume(|dir| ucs_args(dir, "1"), &d, 1);
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -439,42 +446,11 @@ fn a_twhc_run_killed_with_sigkill_resumes_to_the_same_bytes() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// Ctrl-C on twhc: a checkpoint, outputs marked incomplete, exit 130; the resume then ends
-/// with the bytes of a run never stopped.
+/// Ctrl-C on twhc: as for the compression test ([`interrupt_then_resume`]).
 #[test]
 fn ctrl_c_on_twhc_checkpoints_marks_the_outputs_incomplete_and_exits_130() {
     let d = scratch("twhc-sigint");
-    let (whole, stopped) = (d.join("whole"), d.join("stopped"));
-    let mut child = bin()
-        .args(twhc_args(&stopped, "1", false))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    wait_for_checkpoints(&mut child, &stopped, 2);
-    let kill = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("interrupted at step") && err.contains("dem-cli resume"),
-        "{err}"
-    );
-    assert!(stopped.join("checkpoint.bin").exists());
-    let s = std::fs::read_to_string(stopped.join("summary.json")).unwrap();
-    assert!(s.contains("\"complete\": false"), "{s}");
-    let out = bin().arg("resume").arg(&stopped).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    run_to_end(&twhc_args(&whole, "1", false));
-    assert_same_run(&whole, &stopped, &["wall_seconds"]);
+    interrupt_then_resume(|dir| twhc_args(dir, "1", false), &d, 2);
     let _ = std::fs::remove_dir_all(&d);
 }
 
