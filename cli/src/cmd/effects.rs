@@ -24,6 +24,8 @@ pub fn json() -> serde_json::Value {
                 "min": d.info.min,
                 "max": d.info.max,
                 "useful": d.info.useful,
+                "useful_max": d.info.useful_max,
+                "symptom": d.info.symptom,
                 "default": 0.0,
             })
         })
@@ -42,8 +44,8 @@ pub fn run(a: &EffectsArgs) -> Result<()> {
     println!("contact-law effects (switch on with --effect NAME=VALUE; default 0 = off):");
     for d in &EFFECTS {
         println!(
-            "  {:<17} unit {}, accepted [{}, {}], useful {}\n  {:<17} {}",
-            d.name, d.info.unit, d.info.min, d.info.max, d.info.useful, "", d.info.meaning
+            "  {:<17} unit {}, accepted [{}, {}], useful {}\n  {:<17} {}\n  {:<17} missing, it looks like this: {}",
+            d.name, d.info.unit, d.info.min, d.info.max, d.info.useful, "", d.info.meaning, "", d.info.symptom
         );
     }
     Ok(())

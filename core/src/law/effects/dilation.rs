@@ -78,6 +78,8 @@ impl<R: Real> Registered<R> for ShearDilation<R> {
         min: 0.0,
         max: 1.0,
         useful: "0.05 to 0.5",
+        useful_max: 0.5,
+        symptom: "the cemented specimen bulks as it shears before and at the peak, more than loose grains sliding on each other would explain",
     };
 
     fn from_value(v: f64) -> Self {

@@ -36,6 +36,8 @@ impl<R: Real> Registered<R> for PartialBonding<R> {
         min: 0.0,
         max: 1.0,
         useful: "0.05 to 0.5",
+        useful_max: 0.5,
+        symptom: "the rock is weaker at low confinement and more ductile than its stiffness suggests: part of the grain contacts were never cemented",
     };
 
     fn from_value(v: f64) -> Self {

@@ -58,6 +58,8 @@ impl<R: Real> Registered<R> for RateStrength<R> {
         min: 0.0,
         max: 1.0,
         useful: "0.01 to 0.2",
+        useful_max: 0.2,
+        symptom: "the measured strength depends on the loading rate: the cement is stronger when it is loaded faster",
     };
 
     fn from_value(v: f64) -> Self {

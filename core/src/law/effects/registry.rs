@@ -23,6 +23,11 @@ pub struct EffectInfo {
     pub max: f64,
     /// The range where the effect is useful, in words.
     pub useful: &'static str,
+    /// The upper end of the useful range, as a number: the largest value diagnose scans.
+    pub useful_max: f64,
+    /// What a lab curve shows when the model lacks this effect, in a geomechanics user's
+    /// words (diagnose quotes it when the effect ranks first).
+    pub symptom: &'static str,
 }
 
 /// An effect's registry entry: its name and [`EffectInfo`].

@@ -85,6 +85,8 @@ impl<R: Real> Registered<R> for RollingResistance<R> {
         min: 0.0,
         max: 1.0,
         useful: "0.05 to 0.5",
+        useful_max: 0.5,
+        symptom: "the residual strength stays high and the specimen dilates as it shears: grains resist rolling over each other once the cement is broken",
     };
 
     fn from_value(v: f64) -> Self {

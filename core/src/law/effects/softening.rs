@@ -128,6 +128,8 @@ impl<R: Real> Registered<R> for BondSoftening<R> {
         min: 0.0,
         max: 20.0,
         useful: "0.5 to 5",
+        useful_max: 5.0,
+        symptom: "the specimen keeps carrying load after the peak and weakens gradually instead of dropping at once: the cement yields before it breaks",
     };
 
     fn from_value(v: f64) -> Self {

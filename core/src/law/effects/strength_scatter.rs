@@ -59,6 +59,8 @@ impl<R: Real> Registered<R> for StrengthScatter<R> {
         min: 0.0,
         max: 2.0,
         useful: "0.1 to 0.6",
+        useful_max: 0.6,
+        symptom: "damage starts early and the peak is rounded instead of sharp: the cement's strength varies from contact to contact",
     };
 
     fn from_value(v: f64) -> Self {
