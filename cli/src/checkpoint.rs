@@ -259,8 +259,9 @@ pub fn read(dir: &Path) -> Result<Checkpoint> {
     let bytes = match std::fs::read(&p) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            // A run's summary.json, a sweep's sweep.json, a calibration's calibrate.json.
-            let done = ["summary.json", "sweep.json", "calibrate.json"]
+            // A run's summary.json, a sweep's sweep.json, a calibration's calibrate.json, a
+            // diagnosis's diagnose.json.
+            let done = ["summary.json", "sweep.json", "calibrate.json", "diagnose.json"]
                 .into_iter()
                 .find(|f| {
                     std::fs::read_to_string(dir.join(f))

@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod checkpoint;
 pub mod cmd;
 pub mod compare;
+pub mod diagnose;
 pub mod error;
 pub mod genesis;
 pub mod interrupt;

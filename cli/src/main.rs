@@ -26,12 +26,14 @@ enum Command {
     Uniaxial(dem_cli::cmd::triaxial::TestArgs),
     /// Thick-walled hollow cylinder: borehole convergence and breakout (or --geometry plate).
     Twhc(Box<dem_cli::cmd::twhc::TwhcArgs>),
-    /// Continue a checkpointed run (triaxial, uniaxial, twhc, sweep, calibrate) in its output folder.
+    /// Continue a checkpointed run (triaxial, uniaxial, twhc, sweep, calibrate, diagnose) in its output folder.
     Resume(dem_cli::cmd::resume::ResumeArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(dem_cli::cmd::compare::CompareArgs),
     /// Fit base micro-parameters to a measured campaign (COBYLA on compare's error).
     Calibrate(dem_cli::cmd::calibrate::CalibrateArgs),
+    /// Which physical effect the model lacks: calibrate, then rank every effect on held-out tests.
+    Diagnose(dem_cli::cmd::diagnose::DiagnoseArgs),
     /// Run one test for several values of a micro-parameter and tabulate the response.
     Sweep(dem_cli::cmd::sweep::SweepArgs),
     /// List the contact-law effects that --effect NAME=VALUE switches on.
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::Resume(a) => dem_cli::cmd::resume::run(&a),
         Command::Compare(a) => dem_cli::cmd::compare::run(&a),
         Command::Calibrate(a) => dem_cli::cmd::calibrate::run(&a),
+        Command::Diagnose(a) => dem_cli::cmd::diagnose::run(&a),
         Command::Sweep(a) => dem_cli::cmd::sweep::run(&a),
         Command::Effects(a) => dem_cli::cmd::effects::run(&a),
     };

@@ -2,6 +2,7 @@
 
 pub mod calibrate;
 pub mod compare;
+pub mod diagnose;
 pub mod effects;
 pub mod figures;
 pub mod pack;

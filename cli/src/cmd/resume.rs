@@ -22,6 +22,7 @@ pub fn run(a: &ResumeArgs) -> Result<()> {
         "triaxial" | "uniaxial" => super::triaxial::resume(&a.dir, c),
         "twhc" => super::twhc::resume(&a.dir, c),
         "calibrate" => super::calibrate::resume(&a.dir, c),
+        "diagnose" => super::diagnose::resume(&a.dir, c),
         "sweep" => super::sweep::resume(&a.dir, c),
         other => Err(CliError::Input(format!(
             "{}: checkpoint of command {other:?}, which this dem-cli cannot resume",

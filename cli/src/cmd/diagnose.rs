@@ -1,0 +1,899 @@
+//! `dem-cli diagnose`: which physical effect the model lacks. It calibrates the baseline on the
+//! whole campaign, then scores the baseline and every registered effect on tests they were not
+//! fitted to (leave one test out), so that an effect which only adds freedom does not win
+//! (docs/diagnosis.md).
+//!
+//! In each fold the held-out model is the calibrated baseline with its bond strengths re-tuned
+//! (and, for an effect, the effect's value fitted, from the best point of a scan) on the other
+//! tests only: the baseline's fold and an effect's differ by the effect alone. Every model run
+//! is cached by the exact model and test; the cache is the checkpoint, and `dem-cli resume
+//! DIR` replays the whole diagnosis from it to the same bytes.
+
+use crate::args::{create_dir, output_dir, ModelArgs, RunArgs, SpecimenArgs};
+use crate::calibrate::{self, Knob, Target};
+use crate::checkpoint::{self, Checkpoint};
+use crate::cmd::compare::CampaignArgs;
+use crate::compare::campaign::{self, CurveTest, Measured};
+use crate::compare::{build_report, model_max_strain, report, run_campaign, run_test, STAGES};
+use crate::compare::RunSettings;
+use crate::diagnose::{self, Score};
+use crate::error::{CliError, Result};
+use crate::model::Model;
+use crate::output::atomic;
+use crate::specimen::Specimen;
+use dem_core::law::effects::{EffectDoc, EFFECTS};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Default budget of the baseline's calibration (five knobs).
+pub const DEFAULT_BUDGET: usize = 20;
+/// Largest budget accepted.
+pub const MAX_BUDGET: usize = 10_000;
+/// COBYLA's first step for the baseline, in the unit box: a factor of 1.17 on a modulus or a
+/// strength, 0.04 on fric, 0.09 on kn/ks. Calibrate's 0.1 (a factor of 1.7) is too coarse
+/// for a budget of 20 from a preset that is already near: the first simplex overshoots and
+/// COBYLA has no evaluations left to shrink its step.
+const RHO_BASE: f64 = 0.03;
+/// Steps below this in the unit box stop COBYLA.
+const X_TOLERANCE: f64 = 1e-3;
+
+/// Flags of `dem-cli diagnose`.
+#[derive(clap::Args, Debug, Clone)]
+#[command(allow_negative_numbers = true)]
+pub struct DiagnoseArgs {
+    /// The campaign (two or more curve tests) and the model runs.
+    #[command(flatten)]
+    pub campaign: CampaignArgs,
+    /// The effects to try, comma-separated (default: every registered effect; `dem-cli
+    /// effects` lists them).
+    #[arg(long, value_name = "E1,E2,...", value_delimiter = ',')]
+    pub candidates: Vec<String>,
+    /// Evaluations of the baseline calibration (each runs every test).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
+    pub budget: usize,
+    /// Evaluations of each fold's refit (each runs the tests not left out).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_FOLD_BUDGET)]
+    pub fold_budget: usize,
+    /// Output folder (default: a new `diagnose`); must be new or empty.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print diagnose.json on stdout instead of the summary.
+    #[arg(long)]
+    pub json: bool,
+    /// The starting model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Precision, threads (model runs in parallel, one thread each), seed.
+    #[command(flatten)]
+    pub run: RunArgs,
+    /// The specimen, loaded or packed once (the same for every run).
+    #[command(flatten)]
+    pub specimen: SpecimenArgs,
+}
+
+/// Everything a diagnosis needs to start or resume (the checkpoint's configuration).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Job {
+    /// Measurement files, absolute, with a checksum of each.
+    files: Vec<(String, u64)>,
+    tests: Vec<String>,
+    start: Model,
+    candidates: Vec<String>,
+    budget: usize,
+    fold_budget: usize,
+    strain_rate: f64,
+    output_every: f64,
+    precision_f32: bool,
+    seed: u64,
+    threads: usize,
+    specimen: String,
+    json: bool,
+}
+
+impl Job {
+    fn settings(&self) -> RunSettings {
+        RunSettings {
+            strain_rate: self.strain_rate,
+            output_every: self.output_every,
+            precision: if self.precision_f32 {
+                crate::args::Precision::F32
+            } else {
+                crate::args::Precision::F64
+            },
+            seed: self.seed,
+        }
+    }
+
+    /// The measurement read again (refused if a file changed since the start).
+    fn measured(&self) -> Result<Vec<Measured>> {
+        let mut paths = Vec::new();
+        for (f, sum) in &self.files {
+            let bytes = std::fs::read(f).map_err(|e| {
+                CliError::Input(format!("cannot read the measurement file {f}: {e}"))
+            })?;
+            if checkpoint::fnv64(&bytes) != *sum {
+                return Err(CliError::Input(format!(
+                    "{f} changed since the diagnosis started: a resumed diagnosis needs the same campaign"
+                )));
+            }
+            paths.push(PathBuf::from(f));
+        }
+        campaign::read_all(&paths, &self.tests)
+    }
+
+    fn effects(&self) -> Vec<&'static EffectDoc> {
+        self.candidates
+            .iter()
+            .filter_map(|c| EFFECTS.iter().find(|d| d.name == c))
+            .collect()
+    }
+}
+
+/// The curve tests of a campaign, refused unless there are two or more and nothing else.
+fn curves(measured: Vec<Measured>) -> Result<Vec<CurveTest>> {
+    let mut out = Vec::new();
+    for m in measured {
+        match m {
+            Measured::Curve(t) => out.push(t),
+            other => {
+                return Err(CliError::Input(format!(
+                    "--measured: test {} is not a triaxial or uniaxial curve; diagnose ranks \
+                     effects on compression curves only (select curves with --test)",
+                    other.name()
+                )))
+            }
+        }
+    }
+    if out.len() < 2 {
+        return Err(CliError::bad(
+            "--measured (curve tests)",
+            format!(
+                "{} ({})",
+                out.len(),
+                out.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", ")
+            ),
+            "2 or more: held-out ranking fits on all tests but one and scores the one left out, \
+             so a single test leaves nothing to fit on (for one test use `dem-cli calibrate`)",
+        ));
+    }
+    Ok(out)
+}
+
+/// One cached model run: the model's key, the test, its score.
+type Entry = (u64, usize, Score);
+
+/// Runs and scores the model through tests, through the cache.
+struct Evaluator<'a> {
+    tests: &'a [CurveTest],
+    spec: &'a Specimen,
+    settings: RunSettings,
+    pool: &'a rayon::ThreadPool,
+    cache: Mutex<BTreeMap<(u64, usize), Score>>,
+    dir: &'a Path,
+    job: &'a Job,
+    /// Held while the checkpoint is written (chains finish runs concurrently).
+    saving: Mutex<()>,
+}
+
+fn key(m: &Model) -> Result<u64> {
+    Ok(checkpoint::fnv64(&checkpoint::encode(m)?))
+}
+
+impl Evaluator<'_> {
+    fn scores(&self, m: &Model, which: &[usize]) -> Result<Vec<Score>> {
+        let pairs: Vec<(Model, usize)> = which.iter().map(|&i| (*m, i)).collect();
+        self.scores_of(&pairs)
+    }
+
+    /// The scores of `(model, test)` pairs: the cached ones at once, the others run in
+    /// parallel (one thread each), each cached and checkpointed as it finishes.
+    fn scores_of(&self, pairs: &[(Model, usize)]) -> Result<Vec<Score>> {
+        let keys: Vec<(u64, usize)> = pairs
+            .iter()
+            .map(|(m, i)| key(m).map(|k| (k, *i)))
+            .collect::<Result<_>>()?;
+        let missing: Vec<usize> = {
+            let c = self.cache.lock().expect("cache");
+            let mut seen = std::collections::HashSet::new();
+            (0..pairs.len())
+                .filter(|&j| !c.contains_key(&keys[j]) && seen.insert(keys[j]))
+                .collect()
+        };
+        let (total, done) = (missing.len(), std::sync::atomic::AtomicUsize::new(0));
+        self.pool.install(|| {
+            missing.par_iter().try_for_each(|&j| -> Result<()> {
+                if crate::interrupt::requested() {
+                    return Err(self.interrupted());
+                }
+                let (m, i) = &pairs[j];
+                let t = &self.tests[*i];
+                let r = run_test(
+                    self.spec,
+                    m,
+                    &self.settings,
+                    t.confining,
+                    model_max_strain(t),
+                    false,
+                )?;
+                let s = diagnose::score(t, &r.curve);
+                self.cache.lock().expect("cache").insert(keys[j], s);
+                self.save()?;
+                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if total > 4 && (d % 10 == 0 || d == total) {
+                    eprintln!("  {d}/{total} model runs");
+                }
+                Ok(())
+            })
+        })?;
+        let c = self.cache.lock().expect("cache");
+        Ok(keys.iter().map(|k| c[k]).collect())
+    }
+
+    fn interrupted(&self) -> CliError {
+        CliError::Interrupted(format!(
+            "interrupted after {} model run(s): checkpoint written; continue with `dem-cli resume {}`",
+            self.runs(),
+            self.dir.display()
+        ))
+    }
+
+    fn runs(&self) -> usize {
+        self.cache.lock().expect("cache").len()
+    }
+
+    fn entries(&self) -> Vec<Entry> {
+        let c = self.cache.lock().expect("cache");
+        c.iter().map(|(&(k, i), &s)| (k, i, s)).collect()
+    }
+
+    fn save(&self) -> Result<()> {
+        let _g = self.saving.lock().expect("save");
+        save(self.dir, self.job, &self.entries())
+    }
+
+    /// Fits `knobs` from `start` on `tests`: the best model and its error there.
+    fn fit(
+        &self,
+        knobs: &[Knob],
+        start: &Model,
+        tests: &[usize],
+        budget: usize,
+        rho: f64,
+    ) -> Result<(Model, f64)> {
+        let u0: Vec<f64> = knobs.iter().map(|k| k.unit(k.get(start))).collect();
+        let failure: RefCell<Option<CliError>> = RefCell::new(None);
+        let best: RefCell<(f64, Model)> = RefCell::new((f64::INFINITY, *start));
+        let objective = |u: &[f64], _: &mut ()| -> f64 {
+            if failure.borrow().is_some() {
+                return f64::MAX;
+            }
+            // The start exactly, not its round trip through the unit box.
+            let m = if u.iter().zip(&u0).all(|(a, b)| a.to_bits() == b.to_bits()) {
+                Ok(*start)
+            } else {
+                calibrate::model_at(knobs, start, u)
+            };
+            match m.and_then(|m| self.scores(&m, tests).map(|s| (m, s))) {
+                Ok((m, s)) => {
+                    let e = diagnose::rms(s.iter().map(|x| x.error));
+                    let mut b = best.borrow_mut();
+                    if e < b.0 {
+                        *b = (e, m);
+                    }
+                    e
+                }
+                Err(e) => {
+                    *failure.borrow_mut() = Some(e);
+                    f64::MAX
+                }
+            }
+        };
+        let n = knobs.len();
+        let no_constraints: Vec<&dyn cobyla::Func<()>> = Vec::new();
+        let _ = cobyla::minimize(
+            objective,
+            &u0,
+            &vec![(0.0, 1.0); n],
+            &no_constraints,
+            (),
+            budget,
+            cobyla::RhoBeg::All(rho),
+            Some(cobyla::StopTols {
+                xtol_abs: vec![X_TOLERANCE; n],
+                ..cobyla::StopTols::default()
+            }),
+        );
+        if let Some(e) = failure.into_inner() {
+            return Err(e);
+        }
+        let (e, m) = best.into_inner();
+        Ok((m, e))
+    }
+}
+
+fn save(dir: &Path, job: &Job, entries: &[Entry]) -> Result<()> {
+    checkpoint::write(
+        dir,
+        &Checkpoint {
+            command: "diagnose".into(),
+            step: entries.len() as u64,
+            config: checkpoint::encode(job)?,
+            world: Vec::new(),
+            driver: checkpoint::encode(entries)?,
+        },
+    )
+}
+
+/// Runs the diagnosis.
+pub fn run(a: &DiagnoseArgs) -> Result<()> {
+    let c = &a.campaign;
+    c.validate()?;
+    a.run.validate()?;
+    let start = a.model.resolve()?;
+    let base_knobs = calibrate::knobs(&[])?;
+    for k in &base_knobs {
+        k.check_start(&start)?;
+    }
+    // An effect's calibration moves the base knobs and its value.
+    let least = base_knobs.len() + 2;
+    if !(least..=MAX_BUDGET).contains(&a.budget) {
+        return Err(CliError::bad(
+            "--budget",
+            a.budget,
+            &format!("{least} to {MAX_BUDGET} evaluations (the baseline's calibration moves {} knobs; COBYLA's first simplex needs knobs + 2)", base_knobs.len()),
+        ));
+    }
+    if !(4..=MAX_BUDGET).contains(&a.fold_budget) {
+        return Err(CliError::bad(
+            "--fold-budget",
+            a.fold_budget,
+            &format!("4 to {MAX_BUDGET} evaluations (a fold's refit moves 2 knobs; COBYLA's first simplex needs knobs + 2)"),
+        ));
+    }
+    let names: Vec<&str> = EFFECTS.iter().map(|d| d.name).collect();
+    let mut candidates: Vec<String> = Vec::new();
+    for n in &a.candidates {
+        let n = n.trim();
+        if !names.contains(&n) {
+            return Err(CliError::bad(
+                "--candidates",
+                n,
+                &format!("a comma-separated list of {}", names.join(", ")),
+            ));
+        }
+        if candidates.iter().any(|c| c == n) {
+            return Err(CliError::bad("--candidates", n, "each name once"));
+        }
+        candidates.push(n.to_string());
+    }
+    if candidates.is_empty() {
+        candidates = names.iter().map(|s| s.to_string()).collect();
+    }
+    let mut files = Vec::new();
+    for f in &c.measured {
+        let read = |e: std::io::Error| {
+            CliError::Input(format!("cannot read the measurement file {}: {e}", f.display()))
+        };
+        let abs = std::fs::canonicalize(f).map_err(read)?;
+        let bytes = std::fs::read(&abs).map_err(read)?;
+        files.push((abs.display().to_string(), checkpoint::fnv64(&bytes)));
+    }
+    let mut job = Job {
+        files,
+        tests: c.tests.clone(),
+        start,
+        candidates,
+        budget: a.budget,
+        fold_budget: a.fold_budget,
+        strain_rate: c.strain_rate,
+        output_every: c.output_every,
+        precision_f32: a.run.precision == crate::args::Precision::F32,
+        seed: a.run.seed,
+        threads: a.run.threads,
+        specimen: String::new(),
+        json: a.json,
+    };
+    curves(job.measured()?)?;
+    let dir = output_dir(a.out.as_ref(), "diagnose")?;
+    if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
+        return Err(CliError::bad(
+            "--out",
+            dir.display(),
+            "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted diagnosis)",
+        ));
+    }
+    let (spec, _) = a.specimen.obtain(&start, &a.run)?;
+    job.specimen = spec.to_text();
+    create_dir(&dir)?;
+    atomic::write(&dir.join("specimen.txt"), job.specimen.as_bytes())?;
+    atomic::write(&dir.join("start.toml"), job.start.to_toml().as_bytes())?;
+    execute(&dir, &job, Vec::new())
+}
+
+/// Continues the diagnosis checkpointed in `dir`.
+pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
+    let job: Job = checkpoint::decode(&c.config, "configuration")?;
+    let cache: Vec<Entry> = checkpoint::decode(&c.driver, "model-run cache")?;
+    checkpoint::clean_temporaries(dir)?;
+    eprintln!(
+        "resuming diagnose in {}: {} model run(s) cached, replaying",
+        dir.display(),
+        cache.len()
+    );
+    execute(dir, &job, cache)
+}
+
+/// The effect values each candidate tries first, as fractions of the effect's useful maximum
+/// (`useful_max` in its registry entry): a ladder over the useful range, strong values
+/// included, since a fold's refit only moves a little from where it starts.
+pub const SCAN: [f64; 3] = [0.25, 0.5, 1.0];
+/// COBYLA's first step in a fold's refit, in the unit box: a factor of 1.3 on the bond
+/// strengths, a twentieth of the effect's useful range.
+const RHO_FOLD: f64 = 0.05;
+/// Default budget of each fold's refit.
+pub const DEFAULT_FOLD_BUDGET: usize = 5;
+
+/// The bond strengths as one knob, pb_ten with pb_coh by the same factor: the level an
+/// effect shifts (softening raises the peak, partial bonding lowers it) and a fold re-tunes.
+fn strength_knob() -> Result<Knob> {
+    let mut k = calibrate::knobs(&["pb_ten".into()])?.remove(0);
+    k.target = Target::Param {
+        name: "pb_ten".into(),
+        tied: Some("pb_coh".into()),
+    };
+    Ok(k)
+}
+
+/// An effect's knob in a refit: linear over 0 (off) to its useful maximum.
+fn effect_knob(d: &EffectDoc) -> Knob {
+    Knob {
+        name: d.name.into(),
+        unit: d.info.unit.into(),
+        lo: 0.0,
+        hi: d.info.useful_max.min(d.info.max),
+        log: false,
+        target: Target::Param {
+            name: d.name.into(),
+            tied: None,
+        },
+    }
+}
+
+/// `m` with both bond strengths times `f`.
+fn stronger(m: &Model, f: f64) -> Model {
+    let mut m = *m;
+    m.pb_ten *= f;
+    m.pb_coh *= f;
+    m
+}
+
+/// What one candidate (or the baseline, `effect` None) scored.
+struct Candidate {
+    effect: Option<&'static EffectDoc>,
+    /// Per fold (the test left out): the model refitted on the other tests, and its score on
+    /// the one left out.
+    folds: Vec<(Model, Score)>,
+    /// The candidate's model on every test: the baseline, or its best scanned point.
+    fitted: Model,
+    heldout: f64,
+    stages: [Option<f64>; 5],
+}
+
+impl Candidate {
+    /// The fitted value.
+    fn value(&self) -> f64 {
+        self.effect
+            .map_or(0.0, |d| self.fitted.get(d.name).unwrap_or(0.0))
+    }
+
+    fn heldout_scores(&self) -> Vec<Score> {
+        self.folds.iter().map(|f| f.1).collect()
+    }
+}
+
+/// The index of the smallest `f(i)` (the first of equals).
+fn argmin(n: usize, f: impl Fn(usize) -> f64) -> usize {
+    (0..n).fold(0, |b, i| if f(i) < f(b) { i } else { b })
+}
+
+fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
+    let tests = curves(job.measured()?)?;
+    let spec = Specimen::parse(&job.specimen, "the diagnosis's specimen")?;
+    let pool = crate::args::thread_pool(job.threads)?;
+    crate::interrupt::install();
+    let ev = Evaluator {
+        tests: &tests,
+        spec: &spec,
+        settings: job.settings(),
+        pool: &pool,
+        cache: Mutex::new(cache.into_iter().map(|(k, i, s)| ((k, i), s)).collect()),
+        dir,
+        job,
+        saving: Mutex::new(()),
+    };
+    let result = diagnose_all(&ev, job, &tests);
+    match result {
+        Ok(d) => finish(dir, job, &tests, &spec, &pool, &ev, d),
+        Err(e) => {
+            if matches!(e, CliError::Interrupted(_)) {
+                ev.save()?;
+                let v = serde_json::json!({
+                    "complete": false,
+                    "status": e.to_string(),
+                    "model_runs": ev.runs(),
+                });
+                write_json(dir, &v)?;
+            }
+            Err(e)
+        }
+    }
+}
+
+struct Diagnosis {
+    start_error: f64,
+    baseline: Model,
+    baseline_error: f64,
+    /// The baseline first, then the effects in the registry's order.
+    candidates: Vec<Candidate>,
+}
+
+fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagnosis> {
+    let n = tests.len();
+    let all: Vec<usize> = (0..n).collect();
+    let base_knobs = calibrate::knobs(&[])?;
+    eprintln!(
+        "diagnose: calibrating the baseline ({}) on {n} tests, budget {}",
+        base_knobs
+            .iter()
+            .map(|k| k.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", "),
+        job.budget
+    );
+    let start_error = diagnose::rms(ev.scores(&job.start, &all)?.iter().map(|s| s.error));
+    let (baseline, baseline_error) =
+        ev.fit(&base_knobs, &job.start, &all, job.budget, RHO_BASE)?;
+    eprintln!(
+        "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",
+        ev.runs()
+    );
+    // The scan: each effect at each ladder value on the baseline, then the same with the bond
+    // strengths scaled so that the mean peak matches (the shift the effect brings, taken back
+    // in one secant step).
+    let effects = job.effects();
+    let mut scan: Vec<(usize, Model)> = Vec::new();
+    for (e, d) in effects.iter().enumerate() {
+        for f in SCAN {
+            let mut m = baseline;
+            m.set(d.name, (f * d.info.useful_max).min(d.info.max))?;
+            scan.push((e, m));
+        }
+    }
+    eprintln!(
+        "scanning {} effect(s) at {:?} x their useful maximum: {} model runs, twice",
+        effects.len(),
+        SCAN,
+        scan.len() * n
+    );
+    let pairs = |ms: &[(usize, Model)]| -> Vec<(Model, usize)> {
+        ms.iter()
+            .flat_map(|(_, m)| all.iter().map(move |&i| (*m, i)))
+            .collect()
+    };
+    let first = ev.scores_of(&pairs(&scan))?;
+    let matched: Vec<(usize, Model)> = scan
+        .iter()
+        .enumerate()
+        .map(|(j, (e, m))| {
+            let ratios = &first[j * n..(j + 1) * n];
+            let f = (ratios.iter().map(|s| s.peak_ratio.ln()).sum::<f64>() / n as f64).exp();
+            (*e, stronger(m, f))
+        })
+        .collect();
+    let second = ev.scores_of(&pairs(&matched))?;
+    let points: Vec<(usize, Model, &[Score])> = scan
+        .iter()
+        .enumerate()
+        .map(|(j, (e, m))| (*e, *m, &first[j * n..(j + 1) * n]))
+        .chain(
+            matched
+                .iter()
+                .enumerate()
+                .map(|(j, (e, m))| (*e, *m, &second[j * n..(j + 1) * n])),
+        )
+        .collect();
+    let train = |s: &[Score], k: usize| {
+        diagnose::rms((0..n).filter(|&i| i != k).map(|i| s[i].error))
+    };
+    // The folds: the baseline refits its strengths; an effect starts from its scanned point
+    // best on the other tests and refits its strengths and its value.
+    let strength = strength_knob()?;
+    let models: Vec<Option<usize>> = std::iter::once(None)
+        .chain((0..effects.len()).map(Some))
+        .collect();
+    let chains: Vec<(usize, usize)> = (0..models.len())
+        .flat_map(|c| (0..n).map(move |k| (c, k)))
+        .collect();
+    eprintln!(
+        "held-out folds: {} candidate(s) x {n} folds, refit budget {}",
+        models.len(),
+        job.fold_budget
+    );
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let results: Vec<Result<(Model, Score)>> = ev.pool.install(|| {
+        chains
+            .par_iter()
+            .map(|&(c, k)| {
+                let training: Vec<usize> = all.iter().copied().filter(|&i| i != k).collect();
+                let (from, knobs) = match models[c] {
+                    None => (baseline, vec![strength.clone()]),
+                    Some(e) => {
+                        let mine: Vec<&(usize, Model, &[Score])> =
+                            points.iter().filter(|p| p.0 == e).collect();
+                        let j = argmin(mine.len(), |j| train(mine[j].2, k));
+                        (mine[j].1, vec![strength.clone(), effect_knob(effects[e])])
+                    }
+                };
+                let (m, _) = ev.fit(&knobs, &from, &training, job.fold_budget, RHO_FOLD)?;
+                let s = ev.scores(&m, &[k])?[0];
+                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                eprintln!(
+                    "fold {d}/{}: {} without {}: held-out error {:.4}{} ({} model runs so far)",
+                    chains.len(),
+                    models[c].map_or("baseline", |e| effects[e].name),
+                    tests[k].name,
+                    s.error,
+                    models[c].map_or(String::new(), |e| format!(
+                        ", {} = {:.4}",
+                        effects[e].name,
+                        m.get(effects[e].name).unwrap_or(0.0)
+                    )),
+                    ev.runs()
+                );
+                Ok((m, s))
+            })
+            .collect()
+    });
+    let mut results = results.into_iter();
+    let mut candidates = Vec::new();
+    for c in models {
+        let folds: Vec<(Model, Score)> = (0..n)
+            .map(|_| results.next().expect("one result per chain"))
+            .collect::<Result<_>>()?;
+        let fitted = match c {
+            None => baseline,
+            Some(e) => {
+                let mine: Vec<&(usize, Model, &[Score])> =
+                    points.iter().filter(|p| p.0 == e).collect();
+                let j = argmin(mine.len(), |j| {
+                    diagnose::rms(mine[j].2.iter().map(|s| s.error))
+                });
+                mine[j].1
+            }
+        };
+        let scores: Vec<Score> = folds.iter().map(|f| f.1).collect();
+        candidates.push(Candidate {
+            effect: c.map(|e| effects[e]),
+            heldout: diagnose::rms(scores.iter().map(|s| s.error)),
+            stages: diagnose::stage_rms(&scores),
+            folds,
+            fitted,
+        });
+    }
+    Ok(Diagnosis {
+        start_error,
+        baseline,
+        baseline_error,
+        candidates,
+    })
+}
+
+fn write_json(dir: &Path, v: &serde_json::Value) -> Result<String> {
+    let json = serde_json::to_string_pretty(v).map_err(|e| CliError::Other(e.to_string()))?;
+    atomic::write(&dir.join("diagnose.json"), format!("{json}\n").as_bytes())?;
+    Ok(json)
+}
+
+fn stage_map(s: &[Option<f64>; 5]) -> serde_json::Value {
+    let mut m = serde_json::Map::new();
+    for (i, name) in STAGES.iter().enumerate() {
+        m.insert(
+            name.to_string(),
+            s[i].map_or(serde_json::Value::Null, |x| serde_json::json!(x)),
+        );
+    }
+    serde_json::Value::Object(m)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    dir: &Path,
+    job: &Job,
+    tests: &[CurveTest],
+    spec: &Specimen,
+    pool: &rayon::ThreadPool,
+    ev: &Evaluator,
+    d: Diagnosis,
+) -> Result<()> {
+    let base = &d.candidates[0];
+    let mut ranked: Vec<&Candidate> = d.candidates[1..].iter().collect();
+    // Best first; equal errors keep the registry's order (the sort is stable).
+    ranked.sort_by(|a, b| a.heldout.total_cmp(&b.heldout));
+    let entry = |c: &Candidate| {
+        let d0 = c.effect.expect("an effect");
+        let reduction = diagnose::reduction(base.heldout, c.heldout);
+        let stages = diagnose::repaired(&base.stages, &c.stages);
+        let sentence = diagnose::sentence(
+            d0.name,
+            c.value(),
+            d0.info.unit,
+            reduction,
+            &stages,
+            d0.info.symptom,
+        );
+        (d0, reduction, stages, sentence)
+    };
+    let top = ranked
+        .first()
+        .filter(|c| diagnose::reduction(base.heldout, c.heldout) >= diagnose::MEANINGFUL_REDUCTION)
+        .copied();
+    let best_model = match top {
+        Some(c) => c.fitted,
+        None => d.baseline,
+    };
+    let all: Vec<usize> = (0..tests.len()).collect();
+    let best_error = diagnose::rms(ev.scores(&best_model, &all)?.iter().map(|s| s.error));
+    // The compare reports of the baseline and of the best model, for the curves and stages.
+    let measured: Vec<Measured> = tests.iter().cloned().map(Measured::Curve).collect();
+    let settings = job.settings();
+    for (name, m) in [("baseline", &d.baseline), ("best", &best_model)] {
+        let outcomes = run_campaign(&measured, spec, m, &settings, 0.05, pool)?;
+        let (rep, plots) = build_report(
+            &measured,
+            &outcomes,
+            m,
+            spec,
+            serde_json::json!({ "model": m, "seed": job.seed, "precision": settings.precision.name() }),
+            true,
+        )?;
+        report::write_folder(&dir.join(name), &rep, &plots, &measured)?;
+    }
+    atomic::write(&dir.join("model.toml"), best_model.to_toml().as_bytes())?;
+    atomic::write(&dir.join("baseline.toml"), d.baseline.to_toml().as_bytes())?;
+    let mut ranking_json = Vec::new();
+    let mut csv = String::from(
+        "rank,effect,value,unit,heldout_error,reduction,stages\n",
+    );
+    for (r, c) in ranked.iter().enumerate() {
+        let (d0, reduction, stages, sentence) = entry(c);
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{},{},{}",
+            r + 1,
+            d0.name,
+            c.value(),
+            d0.info.unit,
+            c.heldout,
+            reduction,
+            stages.join(" "),
+        );
+        ranking_json.push(serde_json::json!({
+            "effect": d0.name,
+            "value": c.value(),
+            "unit": d0.info.unit,
+            "heldout_error": c.heldout,
+            "reduction": reduction,
+            "stages": stages,
+            "stage_heldout_errors": stage_map(&c.stages),
+            "model": c.fitted,
+            "fold_values": c.folds.iter().map(|f| f.0.get(d0.name).unwrap_or(0.0)).collect::<Vec<_>>(),
+            "fold_heldout_errors": c.heldout_scores().iter().map(|s| s.error).collect::<Vec<_>>(),
+            "sentence": sentence,
+        }));
+    }
+    atomic::write(&dir.join("ranking.csv"), csv.as_bytes())?;
+    let files: Vec<String> = job.files.iter().map(|f| format!("--measured {}", f.0)).collect();
+    let common = format!(
+        "--specimen DIR/specimen.txt --strain-rate {} --output-every {} --precision {} --seed {}",
+        job.strain_rate,
+        job.output_every,
+        job.settings().precision.name(),
+        job.seed
+    );
+    let tests_flags: String = job.tests.iter().map(|t| format!(" --test {t}")).collect();
+    let commands = vec![
+        format!(
+            "dem-cli compare {}{tests_flags} --model DIR/model.toml {common}",
+            files.join(" ")
+        ),
+        format!(
+            "dem-cli diagnose {}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --fold-budget {} --threads {} {common}",
+            files.join(" "),
+            job.candidates.join(","),
+            job.budget,
+            job.fold_budget,
+            job.threads
+        ),
+    ];
+    let verdict = match top {
+        Some(c) => entry(c).3,
+        None => format!(
+            "No effect cuts the held-out error by {:.0} % or more: the calibrated baseline explains the campaign as well as any added effect.",
+            100.0 * diagnose::MEANINGFUL_REDUCTION
+        ),
+    };
+    let v = serde_json::json!({
+        "complete": true,
+        "tests": tests.iter().map(|t| t.name.clone()).collect::<Vec<_>>(),
+        "measured": job.files.iter().map(|f| f.0.clone()).collect::<Vec<_>>(),
+        "baseline": {
+            "error_start": d.start_error,
+            "error": d.baseline_error,
+            "heldout_error": base.heldout,
+            "stage_heldout_errors": stage_map(&base.stages),
+            "fold_heldout_errors": base.heldout_scores().iter().map(|s| s.error).collect::<Vec<_>>(),
+            "model": d.baseline,
+        },
+        "ranking": ranking_json,
+        "best": {
+            "effect": top.and_then(|c| c.effect).map(|d0| d0.name),
+            "value": top.map(|c| c.value()),
+            "error": best_error,
+            "model_file": "model.toml",
+            "model": best_model,
+        },
+        "verdict": verdict,
+        "commands": commands,
+        "commands_note": "DIR is this diagnosis's folder",
+        "model_runs": ev.runs(),
+        "method": {
+            "baseline": format!("COBYLA from the starting model on {}, every test, budget {}", calibrate::DEFAULT_FIT.join(", "), job.budget),
+            "scan": format!("each effect on the baseline at {SCAN:?} x its useful maximum, then the same with pb_ten and pb_coh scaled by the geometric mean of measured / model peak q"),
+            "folds": format!("leave one test out: the baseline refits pb_ten (with pb_coh) on the other tests; an effect starts from its scanned point best on the other tests and refits pb_ten (with pb_coh) and its value there; COBYLA, budget {} each; the refitted model is scored on the test left out", job.fold_budget),
+            "error": "per test, the RMS of compare's q error and the volumetric-strain error; over tests, their RMS",
+            "meaningful_reduction": diagnose::MEANINGFUL_REDUCTION,
+        },
+    });
+    let json = write_json(dir, &v)?;
+    checkpoint::remove(dir)?;
+    if job.json {
+        println!("{json}");
+        return Ok(());
+    }
+    println!(
+        "baseline: error {:.4} -> {:.4} calibrated; held-out {:.4}",
+        d.start_error, d.baseline_error, base.heldout
+    );
+    println!(
+        "{:<4} {:<18} {:>10} {:>10} {:>9}  stages repaired",
+        "rank", "effect", "value", "held-out", "reduction"
+    );
+    for (r, c) in ranked.iter().enumerate() {
+        let (d0, reduction, stages, _) = entry(c);
+        println!(
+            "{:<4} {:<18} {:>10.4} {:>10.4} {:>8.0} %  {}",
+            r + 1,
+            d0.name,
+            c.value(),
+            c.heldout,
+            100.0 * reduction,
+            if stages.is_empty() { "-".to_string() } else { stages.join(", ") }
+        );
+    }
+    println!("{verdict}");
+    println!(
+        "best model: {}/model.toml (error {best_error:.4} on all tests); reports in {}/baseline and {}/best",
+        dir.display(),
+        dir.display(),
+        dir.display()
+    );
+    for c in &commands {
+        println!("reproduce: {}", c.replace("DIR", &dir.display().to_string()));
+    }
+    Ok(())
+}

@@ -1,0 +1,192 @@
+//! `dem-cli diagnose` through the binary, at coarse resolution (Rmin 2 mm, about 300 disks),
+//! on the committed campaigns of fixtures/hidden-effect (made by its make.py on other packing
+//! seeds, with noise): on the campaign made without any effect no effect may claim a held-out
+//! reduction of 20 % or more; the report's ranking is consistent with its own numbers; bad
+//! input (an unknown effect, a value out of range, a single-test campaign) is refused with
+//! exit code 2 before any folder is made; a diagnosis killed with SIGKILL resumes to the same
+//! bytes.
+//!
+//! Which effect ranks first on each hidden-effect campaign is measured, not asserted, in
+//! docs/diagnosis.md: at this resolution it is not yet reliable (see there).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dem-cli"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dem-diagnose-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures/hidden-effect")
+        .join(name)
+}
+
+fn ok(out: Output, what: &str) -> Output {
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// The specimen diagnose runs on (seed 1, not one of the fixtures' packing seeds).
+fn specimen() -> &'static Path {
+    static SPEC: OnceLock<PathBuf> = OnceLock::new();
+    SPEC.get_or_init(|| {
+        let p = scratch("specimen").join("coarse.txt");
+        ok(
+            bin()
+                .args(["pack", "--rmin", "2.0", "--threads", "1", "--seed", "1", "--out"])
+                .arg(&p)
+                .output()
+                .unwrap(),
+            "pack",
+        );
+        p
+    })
+}
+
+/// The run flags of every diagnosis here (the fixtures' strain rate).
+fn args(campaign: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = ["diagnose", "--strain-rate", "0.5", "--threads", "1", "--json"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    a.push("--measured".into());
+    a.push(campaign.display().to_string());
+    a.push("--specimen".into());
+    a.push(specimen().display().to_string());
+    a.push("--out".into());
+    a.push(out.display().to_string());
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+fn diagnose(campaign: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
+    let o = ok(
+        bin().args(args(campaign, out, extra)).output().unwrap(),
+        "diagnose",
+    );
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap()
+}
+
+#[test]
+fn on_the_campaign_made_without_an_effect_no_effect_claims_a_fifth() {
+    let dir = scratch("none");
+    let d = diagnose(&fixture("none-pack101.csv"), &dir.join("out"), &[]);
+    let base = f(&d["baseline"]["heldout_error"]);
+    let ranking = d["ranking"].as_array().unwrap();
+    assert_eq!(ranking.len(), 6, "every registered effect is tried");
+    for r in ranking {
+        let red = f(&r["reduction"]);
+        assert!(
+            red < 0.2,
+            "{} claims {:.0} % on a campaign without it",
+            r["effect"],
+            100.0 * red
+        );
+        // The reduction is the one its own numbers give, and the order is best first.
+        assert!((red - (1.0 - f(&r["heldout_error"]) / base)).abs() < 1e-12);
+    }
+    let errors: Vec<f64> = ranking.iter().map(|r| f(&r["heldout_error"])).collect();
+    assert!(errors.windows(2).all(|w| w[0] <= w[1]), "{errors:?}");
+    assert!(d["best"]["effect"].is_null(), "{}", d["verdict"]);
+    // The best model is the baseline, and its file reproduces it.
+    let model = std::fs::read_to_string(dir.join("out/model.toml")).unwrap();
+    let baseline = std::fs::read_to_string(dir.join("out/baseline.toml")).unwrap();
+    assert_eq!(model, baseline);
+    for f in ["diagnose.json", "ranking.csv", "specimen.txt", "start.toml"] {
+        assert!(dir.join("out").join(f).is_file(), "{f}");
+    }
+    assert!(dir.join("out/best/report.json").is_file());
+    assert!(!dir.join("out/checkpoint.bin").exists());
+}
+
+fn refused(extra: &[&str], campaign: &Path, needles: &[&str]) {
+    let dir = scratch("bad");
+    let out = dir.join("out");
+    let o = bin().args(args(campaign, &out, extra)).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{extra:?}: {n:?} not in {err}");
+    }
+    assert!(!out.exists(), "{extra:?}: no folder for refused input");
+}
+
+#[test]
+fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
+    let c = fixture("none-pack101.csv");
+    refused(
+        &["--candidates", "rolling,glue"],
+        &c,
+        &["--candidates", "glue", "softening, rolling"],
+    );
+    refused(&["--candidates", "rolling,rolling"], &c, &["each name once"]);
+    refused(&["--effect", "softening=50"], &c, &["softening", "50"]);
+    refused(&["--effect", "glue=1"], &c, &["glue"]);
+    refused(&["--budget", "3"], &c, &["--budget", "7 to 10000"]);
+    refused(
+        &["--test", "triaxial-2MPa"],
+        &c,
+        &["curve tests", "2 or more", "triaxial-2MPa"],
+    );
+}
+
+#[test]
+fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
+    let dir = scratch("resume");
+    let c = fixture("rolling-pack101.csv");
+    let small = ["--candidates", "rolling", "--budget", "7"];
+    let whole = dir.join("whole");
+    diagnose(&c, &whole, &small);
+    let cut = dir.join("cut");
+    let mut child = bin()
+        .args(args(&c, &cut, &small))
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once a few model runs are checkpointed.
+    let t0 = Instant::now();
+    loop {
+        std::thread::sleep(Duration::from_millis(50));
+        if cut.join("checkpoint.bin").is_file()
+            && std::fs::metadata(cut.join("checkpoint.bin")).unwrap().len() > 600
+        {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "no checkpoint");
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!cut.join("model.toml").exists(), "killed before the end");
+    ok(
+        bin().arg("resume").arg(&cut).output().unwrap(),
+        "resume",
+    );
+    for f in ["diagnose.json", "ranking.csv", "model.toml", "baseline.toml"] {
+        let a = std::fs::read_to_string(whole.join(f)).unwrap();
+        let b = std::fs::read_to_string(cut.join(f)).unwrap();
+        assert_eq!(
+            a.replace(&whole.display().to_string(), "DIR"),
+            b.replace(&cut.display().to_string(), "DIR"),
+            "{f}"
+        );
+    }
+}
