@@ -12,8 +12,10 @@ use crate::compare::{compare_curve, interpolate, STAGES};
 use crate::lab::triaxial::CurvePoint;
 use serde::{Deserialize, Serialize};
 
-/// An effect's held-out reduction below which diagnose does not recommend it: what an extra
-/// degree of freedom gains on noise alone stays under it (docs/diagnosis.md).
+/// An effect's held-out reduction below which diagnose does not recommend it (the issue's
+/// bar for a claim). A recommendation also needs the effect to lower the held-out error in
+/// every fold ([`consistent`]): at coarse resolution scatter alone gives one fold a large
+/// gain often enough (docs/diagnosis.md).
 pub const MEANINGFUL_REDUCTION: f64 = 0.2;
 /// A stage counts as repaired when the effect cuts its held-out error by this fraction...
 pub const STAGE_REPAIR: f64 = 0.25;
@@ -125,6 +127,11 @@ pub fn repaired(baseline: &[Option<f64>; 5], with: &[Option<f64>; 5]) -> Vec<&'s
         .collect()
 }
 
+/// Whether the effect's held-out error is below the baseline's in every fold.
+pub fn consistent(baseline: &[f64], with: &[f64]) -> bool {
+    baseline.len() == with.len() && baseline.iter().zip(with).all(|(b, w)| w < b)
+}
+
 /// 1 - with / baseline (0 when the baseline is already exact).
 pub fn reduction(baseline: f64, with: f64) -> f64 {
     if baseline > 0.0 {
@@ -140,6 +147,7 @@ pub fn sentence(
     value: f64,
     unit: &str,
     reduction: f64,
+    consistent: bool,
     stages: &[&str],
     symptom: &str,
 ) -> String {
@@ -154,7 +162,11 @@ pub fn sentence(
     } else {
         format!(", mostly in the {} stage(s)", stages.join(", ").replace('_', "-"))
     };
-    if reduction >= MEANINGFUL_REDUCTION {
+    if reduction >= MEANINGFUL_REDUCTION && !consistent {
+        format!(
+            "Adding {effect} ({v}) cuts the held-out error by {pct:.0} %, but not on every test left out: scatter between specimens does as much, so the data do not show it."
+        )
+    } else if reduction >= MEANINGFUL_REDUCTION {
         format!(
             "Adding {effect} ({v}) cuts the error on tests it was not fitted to by {pct:.0} %{where_}: {symptom}."
         )
@@ -253,11 +265,15 @@ mod tests {
 
     #[test]
     fn the_sentence_says_whether_to_add_the_effect() {
-        let yes = sentence("rolling", 0.15, "-", 0.6, &["residual"], "grains roll");
+        let yes = sentence("rolling", 0.15, "-", 0.6, true, &["residual"], "grains roll");
         assert!(yes.contains("60 %") && yes.contains("residual") && yes.contains("grains roll"));
-        let meh = sentence("rolling", 0.15, "-", 0.1, &[], "grains roll");
+        let lucky = sentence("rolling", 0.15, "-", 0.6, false, &["residual"], "grains roll");
+        assert!(lucky.contains("not on every test"), "{lucky}");
+        let meh = sentence("rolling", 0.15, "-", 0.1, true, &[], "grains roll");
         assert!(meh.contains("no sign"), "{meh}");
-        let no = sentence("rolling", 0.0, "-", -0.3, &[], "grains roll");
+        let no = sentence("rolling", 0.0, "-", -0.3, false, &[], "grains roll");
         assert!(no.contains("30 % higher"), "{no}");
+        assert!(consistent(&[0.1, 0.2], &[0.05, 0.19]));
+        assert!(!consistent(&[0.1, 0.2], &[0.05, 0.21]));
     }
 }

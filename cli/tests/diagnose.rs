@@ -1,10 +1,11 @@
 //! `dem-cli diagnose` through the binary, at coarse resolution (Rmin 2 mm, about 300 disks),
 //! on the committed campaigns of fixtures/hidden-effect (made by its make.py on other packing
-//! seeds, with noise): on the campaign made without any effect no effect may claim a held-out
-//! reduction of 20 % or more; the report's ranking is consistent with its own numbers; bad
-//! input (an unknown effect, a value out of range, a single-test campaign) is refused with
-//! exit code 2 before any folder is made; a diagnosis killed with SIGKILL resumes to the same
-//! bytes.
+//! seeds, with noise): on the campaign made without any effect no effect is recommended (a
+//! regression guard on that one campaign: docs/diagnosis.md measures how often scatter alone
+//! gives an effect a 20 % held-out reduction at this resolution); the report agrees with its
+//! own numbers; bad input (an unknown effect, a value out of range, a single-test campaign)
+//! is refused with exit code 2 before any folder is made; a diagnosis killed with SIGKILL
+//! resumes to the same bytes.
 //!
 //! Which effect ranks first on each hidden-effect campaign is measured, not asserted, in
 //! docs/diagnosis.md: at this resolution it is not yet reliable (see there).
@@ -86,27 +87,31 @@ fn f(v: &serde_json::Value) -> f64 {
 }
 
 #[test]
-fn on_the_campaign_made_without_an_effect_no_effect_claims_a_fifth() {
+fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() {
     let dir = scratch("none");
     let d = diagnose(&fixture("none-pack101.csv"), &dir.join("out"), &[]);
     let base = f(&d["baseline"]["heldout_error"]);
+    let base_folds: Vec<f64> = d["baseline"]["fold_heldout_errors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(f)
+        .collect();
     let ranking = d["ranking"].as_array().unwrap();
     assert_eq!(ranking.len(), 6, "every registered effect is tried");
     for r in ranking {
-        let red = f(&r["reduction"]);
-        assert!(
-            red < 0.2,
-            "{} claims {:.0} % on a campaign without it",
-            r["effect"],
-            100.0 * red
-        );
-        // The reduction is the one its own numbers give, and the order is best first.
-        assert!((red - (1.0 - f(&r["heldout_error"]) / base)).abs() < 1e-12);
+        // The reduction and the every-fold flag are the ones its own numbers give.
+        let folds: Vec<f64> = r["fold_heldout_errors"].as_array().unwrap().iter().map(f).collect();
+        let rms = (folds.iter().map(|x| x * x).sum::<f64>() / folds.len() as f64).sqrt();
+        assert!((rms - f(&r["heldout_error"])).abs() < 1e-12);
+        assert!((f(&r["reduction"]) - (1.0 - rms / base)).abs() < 1e-12);
+        let every = folds.iter().zip(&base_folds).all(|(w, b)| w < b);
+        assert_eq!(r["every_fold"].as_bool(), Some(every), "{}", r["effect"]);
     }
     let errors: Vec<f64> = ranking.iter().map(|r| f(&r["heldout_error"])).collect();
     assert!(errors.windows(2).all(|w| w[0] <= w[1]), "{errors:?}");
     assert!(d["best"]["effect"].is_null(), "{}", d["verdict"]);
-    // The best model is the baseline, and its file reproduces it.
+    // The best model is then the baseline.
     let model = std::fs::read_to_string(dir.join("out/model.toml")).unwrap();
     let baseline = std::fs::read_to_string(dir.join("out/baseline.toml")).unwrap();
     assert_eq!(model, baseline);

@@ -3,14 +3,15 @@
 //! fitted to (leave one test out), so that an effect which only adds freedom does not win
 //! (docs/diagnosis.md).
 //!
-//! In each fold the held-out model is the calibrated baseline with its bond strengths re-tuned
-//! (and, for an effect, the effect's value fitted, from the best point of a scan) on the other
-//! tests only: the baseline's fold and an effect's differ by the effect alone. Every model run
+//! Each candidate is a handful of models run on every test: the calibrated baseline and its
+//! twin with the peak matched, or an effect at a ladder of values on the baseline, each also
+//! with the peak matched. In each fold a candidate takes its model best on the other tests,
+//! and is scored with it on the test left out: the choice never sees that test. Every model run
 //! is cached by the exact model and test; the cache is the checkpoint, and `dem-cli resume
 //! DIR` replays the whole diagnosis from it to the same bytes.
 
 use crate::args::{create_dir, output_dir, ModelArgs, RunArgs, SpecimenArgs};
-use crate::calibrate::{self, Knob, Target};
+use crate::calibrate::{self, Knob};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
 use crate::compare::campaign::{self, CurveTest, Measured};
@@ -56,9 +57,6 @@ pub struct DiagnoseArgs {
     /// Evaluations of the baseline calibration (each runs every test).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Evaluations of each fold's refit (each runs the tests not left out).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_FOLD_BUDGET)]
-    pub fold_budget: usize,
     /// Output folder (default: a new `diagnose`); must be new or empty.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -85,7 +83,6 @@ struct Job {
     start: Model,
     candidates: Vec<String>,
     budget: usize,
-    fold_budget: usize,
     strain_rate: f64,
     output_every: f64,
     precision_f32: bool,
@@ -348,13 +345,6 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
             &format!("{least} to {MAX_BUDGET} evaluations (the baseline's calibration moves {} knobs; COBYLA's first simplex needs knobs + 2)", base_knobs.len()),
         ));
     }
-    if !(4..=MAX_BUDGET).contains(&a.fold_budget) {
-        return Err(CliError::bad(
-            "--fold-budget",
-            a.fold_budget,
-            &format!("4 to {MAX_BUDGET} evaluations (a fold's refit moves 2 knobs; COBYLA's first simplex needs knobs + 2)"),
-        ));
-    }
     let names: Vec<&str> = EFFECTS.iter().map(|d| d.name).collect();
     let mut candidates: Vec<String> = Vec::new();
     for n in &a.candidates {
@@ -389,7 +379,6 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         start,
         candidates,
         budget: a.budget,
-        fold_budget: a.fold_budget,
         strain_rate: c.strain_rate,
         output_every: c.output_every,
         precision_f32: a.run.precision == crate::args::Precision::F32,
@@ -428,41 +417,10 @@ pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
     execute(dir, &job, cache)
 }
 
-/// The effect values each candidate tries first, as fractions of the effect's useful maximum
+/// The effect values each candidate is run at, as fractions of the effect's useful maximum
 /// (`useful_max` in its registry entry): a ladder over the useful range, strong values
-/// included, since a fold's refit only moves a little from where it starts.
-pub const SCAN: [f64; 3] = [0.25, 0.5, 1.0];
-/// COBYLA's first step in a fold's refit, in the unit box: a factor of 1.3 on the bond
-/// strengths, a twentieth of the effect's useful range.
-const RHO_FOLD: f64 = 0.05;
-/// Default budget of each fold's refit.
-pub const DEFAULT_FOLD_BUDGET: usize = 5;
-
-/// The bond strengths as one knob, pb_ten with pb_coh by the same factor: the level an
-/// effect shifts (softening raises the peak, partial bonding lowers it) and a fold re-tunes.
-fn strength_knob() -> Result<Knob> {
-    let mut k = calibrate::knobs(&["pb_ten".into()])?.remove(0);
-    k.target = Target::Param {
-        name: "pb_ten".into(),
-        tied: Some("pb_coh".into()),
-    };
-    Ok(k)
-}
-
-/// An effect's knob in a refit: linear over 0 (off) to its useful maximum.
-fn effect_knob(d: &EffectDoc) -> Knob {
-    Knob {
-        name: d.name.into(),
-        unit: d.info.unit.into(),
-        lo: 0.0,
-        hi: d.info.useful_max.min(d.info.max),
-        log: false,
-        target: Target::Param {
-            name: d.name.into(),
-            tied: None,
-        },
-    }
-}
+/// included.
+pub const SCAN: [f64; 5] = [0.125, 0.25, 0.5, 0.75, 1.0];
 
 /// `m` with both bond strengths times `f`.
 fn stronger(m: &Model, f: f64) -> Model {
@@ -562,31 +520,32 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
         "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",
         ev.runs()
     );
-    // The scan: each effect at each ladder value on the baseline, then the same with the bond
-    // strengths scaled so that the mean peak matches (the shift the effect brings, taken back
-    // in one secant step).
+    // The scan: the baseline, and each effect at each ladder value on it; then each of these
+    // with the bond strengths scaled so that the mean peak matches (the strength shift an
+    // effect brings, taken back in one secant step; for the baseline, what its calibration
+    // left).
     let effects = job.effects();
-    let mut scan: Vec<(usize, Model)> = Vec::new();
+    let mut scan: Vec<(Option<usize>, Model)> = vec![(None, baseline)];
     for (e, d) in effects.iter().enumerate() {
         for f in SCAN {
             let mut m = baseline;
             m.set(d.name, (f * d.info.useful_max).min(d.info.max))?;
-            scan.push((e, m));
+            scan.push((Some(e), m));
         }
     }
     eprintln!(
-        "scanning {} effect(s) at {:?} x their useful maximum: {} model runs, twice",
+        "scanning {} effect(s) at {:?} x their useful maximum, then with the peak matched: {} model runs",
         effects.len(),
         SCAN,
-        scan.len() * n
+        2 * scan.len() * n
     );
-    let pairs = |ms: &[(usize, Model)]| -> Vec<(Model, usize)> {
+    let pairs = |ms: &[(Option<usize>, Model)]| -> Vec<(Model, usize)> {
         ms.iter()
             .flat_map(|(_, m)| all.iter().map(move |&i| (*m, i)))
             .collect()
     };
     let first = ev.scores_of(&pairs(&scan))?;
-    let matched: Vec<(usize, Model)> = scan
+    let matched: Vec<(Option<usize>, Model)> = scan
         .iter()
         .enumerate()
         .map(|(j, (e, m))| {
@@ -596,7 +555,7 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
         })
         .collect();
     let second = ev.scores_of(&pairs(&matched))?;
-    let points: Vec<(usize, Model, &[Score])> = scan
+    let points: Vec<(Option<usize>, Model, &[Score])> = scan
         .iter()
         .enumerate()
         .map(|(j, (e, m))| (*e, *m, &first[j * n..(j + 1) * n]))
@@ -607,82 +566,33 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
                 .map(|(j, (e, m))| (*e, *m, &second[j * n..(j + 1) * n])),
         )
         .collect();
-    let train = |s: &[Score], k: usize| {
-        diagnose::rms((0..n).filter(|&i| i != k).map(|i| s[i].error))
-    };
-    // The folds: the baseline refits its strengths; an effect starts from its scanned point
-    // best on the other tests and refits its strengths and its value.
-    let strength = strength_knob()?;
+    // The folds: each candidate takes its point best on the other tests, and is scored on
+    // the test left out with it.
+    let mut candidates = Vec::new();
     let models: Vec<Option<usize>> = std::iter::once(None)
         .chain((0..effects.len()).map(Some))
         .collect();
-    let chains: Vec<(usize, usize)> = (0..models.len())
-        .flat_map(|c| (0..n).map(move |k| (c, k)))
-        .collect();
-    eprintln!(
-        "held-out folds: {} candidate(s) x {n} folds, refit budget {}",
-        models.len(),
-        job.fold_budget
-    );
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<Result<(Model, Score)>> = ev.pool.install(|| {
-        chains
-            .par_iter()
-            .map(|&(c, k)| {
-                let training: Vec<usize> = all.iter().copied().filter(|&i| i != k).collect();
-                let (from, knobs) = match models[c] {
-                    None => (baseline, vec![strength.clone()]),
-                    Some(e) => {
-                        let mine: Vec<&(usize, Model, &[Score])> =
-                            points.iter().filter(|p| p.0 == e).collect();
-                        let j = argmin(mine.len(), |j| train(mine[j].2, k));
-                        (mine[j].1, vec![strength.clone(), effect_knob(effects[e])])
-                    }
-                };
-                let (m, _) = ev.fit(&knobs, &from, &training, job.fold_budget, RHO_FOLD)?;
-                let s = ev.scores(&m, &[k])?[0];
-                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                eprintln!(
-                    "fold {d}/{}: {} without {}: held-out error {:.4}{} ({} model runs so far)",
-                    chains.len(),
-                    models[c].map_or("baseline", |e| effects[e].name),
-                    tests[k].name,
-                    s.error,
-                    models[c].map_or(String::new(), |e| format!(
-                        ", {} = {:.4}",
-                        effects[e].name,
-                        m.get(effects[e].name).unwrap_or(0.0)
-                    )),
-                    ev.runs()
-                );
-                Ok((m, s))
-            })
-            .collect()
-    });
-    let mut results = results.into_iter();
-    let mut candidates = Vec::new();
     for c in models {
+        let mine: Vec<&(Option<usize>, Model, &[Score])> =
+            points.iter().filter(|p| p.0 == c).collect();
         let folds: Vec<(Model, Score)> = (0..n)
-            .map(|_| results.next().expect("one result per chain"))
-            .collect::<Result<_>>()?;
-        let fitted = match c {
-            None => baseline,
-            Some(e) => {
-                let mine: Vec<&(usize, Model, &[Score])> =
-                    points.iter().filter(|p| p.0 == e).collect();
+            .map(|k| {
                 let j = argmin(mine.len(), |j| {
-                    diagnose::rms(mine[j].2.iter().map(|s| s.error))
+                    diagnose::rms((0..n).filter(|&i| i != k).map(|i| mine[j].2[i].error))
                 });
-                mine[j].1
-            }
-        };
+                (mine[j].1, mine[j].2[k])
+            })
+            .collect();
+        let j = argmin(mine.len(), |j| {
+            diagnose::rms(mine[j].2.iter().map(|s| s.error))
+        });
         let scores: Vec<Score> = folds.iter().map(|f| f.1).collect();
         candidates.push(Candidate {
             effect: c.map(|e| effects[e]),
             heldout: diagnose::rms(scores.iter().map(|s| s.error)),
             stages: diagnose::stage_rms(&scores),
             folds,
-            fitted,
+            fitted: mine[j].1,
         });
     }
     Ok(Diagnosis {
@@ -724,6 +634,11 @@ fn finish(
     let mut ranked: Vec<&Candidate> = d.candidates[1..].iter().collect();
     // Best first; equal errors keep the registry's order (the sort is stable).
     ranked.sort_by(|a, b| a.heldout.total_cmp(&b.heldout));
+    let base_folds: Vec<f64> = base.folds.iter().map(|f| f.1.error).collect();
+    let consistent = |c: &Candidate| {
+        let w: Vec<f64> = c.folds.iter().map(|f| f.1.error).collect();
+        diagnose::consistent(&base_folds, &w)
+    };
     let entry = |c: &Candidate| {
         let d0 = c.effect.expect("an effect");
         let reduction = diagnose::reduction(base.heldout, c.heldout);
@@ -733,14 +648,20 @@ fn finish(
             c.value(),
             d0.info.unit,
             reduction,
+            consistent(c),
             &stages,
             d0.info.symptom,
         );
         (d0, reduction, stages, sentence)
     };
+    // The top effect is recommended when it cuts the held-out error by a fifth or more, and
+    // in every fold.
     let top = ranked
         .first()
-        .filter(|c| diagnose::reduction(base.heldout, c.heldout) >= diagnose::MEANINGFUL_REDUCTION)
+        .filter(|c| {
+            diagnose::reduction(base.heldout, c.heldout) >= diagnose::MEANINGFUL_REDUCTION
+                && consistent(c)
+        })
         .copied();
     let best_model = match top {
         Some(c) => c.fitted,
@@ -788,6 +709,7 @@ fn finish(
             "unit": d0.info.unit,
             "heldout_error": c.heldout,
             "reduction": reduction,
+            "every_fold": consistent(c),
             "stages": stages,
             "stage_heldout_errors": stage_map(&c.stages),
             "model": c.fitted,
@@ -812,18 +734,17 @@ fn finish(
             files.join(" ")
         ),
         format!(
-            "dem-cli diagnose {}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --fold-budget {} --threads {} {common}",
+            "dem-cli diagnose {}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --threads {} {common}",
             files.join(" "),
             job.candidates.join(","),
             job.budget,
-            job.fold_budget,
             job.threads
         ),
     ];
     let verdict = match top {
         Some(c) => entry(c).3,
         None => format!(
-            "No effect cuts the held-out error by {:.0} % or more: the calibrated baseline explains the campaign as well as any added effect.",
+            "No effect cuts the held-out error by {:.0} % or more in every fold: the calibrated baseline explains the campaign as well as any added effect.",
             100.0 * diagnose::MEANINGFUL_REDUCTION
         ),
     };
@@ -853,10 +774,11 @@ fn finish(
         "model_runs": ev.runs(),
         "method": {
             "baseline": format!("COBYLA from the starting model on {}, every test, budget {}", calibrate::DEFAULT_FIT.join(", "), job.budget),
-            "scan": format!("each effect on the baseline at {SCAN:?} x its useful maximum, then the same with pb_ten and pb_coh scaled by the geometric mean of measured / model peak q"),
-            "folds": format!("leave one test out: the baseline refits pb_ten (with pb_coh) on the other tests; an effect starts from its scanned point best on the other tests and refits pb_ten (with pb_coh) and its value there; COBYLA, budget {} each; the refitted model is scored on the test left out", job.fold_budget),
+            "scan": format!("the baseline, and each effect on it at {SCAN:?} x its useful maximum; then each of these with pb_ten and pb_coh scaled by the geometric mean of measured / model peak q"),
+            "folds": "leave one test out: each candidate (the baseline and its peak-matched twin; an effect's scanned points) takes its point best on the other tests and is scored with it on the test left out",
             "error": "per test, the RMS of compare's q error and the volumetric-strain error; over tests, their RMS",
             "meaningful_reduction": diagnose::MEANINGFUL_REDUCTION,
+            "recommended_when": "the top effect's reduction is at least meaningful_reduction and its held-out error is below the baseline's in every fold",
         },
     });
     let json = write_json(dir, &v)?;
