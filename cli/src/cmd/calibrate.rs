@@ -101,19 +101,7 @@ impl Job {
 
     /// The measurement files read again (refused if one changed since the start).
     fn measured(&self) -> Result<Vec<Measured>> {
-        let mut paths = Vec::new();
-        for (f, sum) in &self.files {
-            let bytes = std::fs::read(f).map_err(|e| {
-                CliError::Input(format!("cannot read the measurement file {f}: {e}"))
-            })?;
-            if checkpoint::fnv64(&bytes) != *sum {
-                return Err(CliError::Input(format!(
-                    "{f} changed since the calibration started: a resumed calibration needs the same campaign"
-                )));
-            }
-            paths.push(PathBuf::from(f));
-        }
-        campaign::read_all(&paths, &self.tests)
+        campaign::read_fingerprinted(&self.files, &self.tests, "the calibration")
     }
 }
 
@@ -185,22 +173,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         ));
     }
     // Absolute paths, so the reports and a resume from elsewhere name the same files.
-    let mut files = Vec::new();
-    for f in &c.measured {
-        let abs = std::fs::canonicalize(f).map_err(|e| {
-            CliError::Input(format!(
-                "cannot read the measurement file {}: {e}",
-                f.display()
-            ))
-        })?;
-        let bytes = std::fs::read(&abs).map_err(|e| {
-            CliError::Input(format!(
-                "cannot read the measurement file {}: {e}",
-                f.display()
-            ))
-        })?;
-        files.push((abs.display().to_string(), checkpoint::fnv64(&bytes)));
-    }
+    let files = campaign::fingerprint(&c.measured)?;
     let mut job = Job {
         files,
         tests: c.tests.clone(),

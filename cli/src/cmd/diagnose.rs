@@ -108,19 +108,7 @@ impl Job {
 
     /// The measurement read again (refused if a file changed since the start).
     fn measured(&self) -> Result<Vec<Measured>> {
-        let mut paths = Vec::new();
-        for (f, sum) in &self.files {
-            let bytes = std::fs::read(f).map_err(|e| {
-                CliError::Input(format!("cannot read the measurement file {f}: {e}"))
-            })?;
-            if checkpoint::fnv64(&bytes) != *sum {
-                return Err(CliError::Input(format!(
-                    "{f} changed since the diagnosis started: a resumed diagnosis needs the same campaign"
-                )));
-            }
-            paths.push(PathBuf::from(f));
-        }
-        campaign::read_all(&paths, &self.tests)
+        campaign::read_fingerprinted(&self.files, &self.tests, "the diagnosis")
     }
 
     fn effects(&self) -> Vec<&'static EffectDoc> {
@@ -364,15 +352,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
     if candidates.is_empty() {
         candidates = names.iter().map(|s| s.to_string()).collect();
     }
-    let mut files = Vec::new();
-    for f in &c.measured {
-        let read = |e: std::io::Error| {
-            CliError::Input(format!("cannot read the measurement file {}: {e}", f.display()))
-        };
-        let abs = std::fs::canonicalize(f).map_err(read)?;
-        let bytes = std::fs::read(&abs).map_err(read)?;
-        files.push((abs.display().to_string(), checkpoint::fnv64(&bytes)));
-    }
+    let files = campaign::fingerprint(&c.measured)?;
     let mut job = Job {
         files,
         tests: c.tests.clone(),

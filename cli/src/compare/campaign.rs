@@ -208,6 +208,43 @@ pub fn read(path: &Path) -> Result<Vec<Measured>> {
     )
 }
 
+/// The measurement files as absolute paths, each with a checksum of its bytes: what a
+/// resumable command keeps so that a resume reads the same campaign, or refuses.
+pub fn fingerprint(files: &[std::path::PathBuf]) -> Result<Vec<(String, u64)>> {
+    let mut out = Vec::new();
+    for f in files {
+        let read = |e: std::io::Error| {
+            CliError::Input(format!("cannot read the measurement file {}: {e}", f.display()))
+        };
+        let abs = std::fs::canonicalize(f).map_err(read)?;
+        let bytes = std::fs::read(&abs).map_err(read)?;
+        out.push((abs.display().to_string(), crate::checkpoint::fnv64(&bytes)));
+    }
+    Ok(out)
+}
+
+/// The campaign read again from [`fingerprint`]ed files, refused if one changed since `run`
+/// ("the calibration", "the diagnosis") started.
+pub fn read_fingerprinted(
+    files: &[(String, u64)],
+    keep: &[String],
+    run: &str,
+) -> Result<Vec<Measured>> {
+    let mut paths = Vec::new();
+    for (f, sum) in files {
+        let bytes = std::fs::read(f)
+            .map_err(|e| CliError::Input(format!("cannot read the measurement file {f}: {e}")))?;
+        if crate::checkpoint::fnv64(&bytes) != *sum {
+            let short = run.trim_start_matches("the ");
+            return Err(CliError::Input(format!(
+                "{f} changed since {run} started: a resumed {short} needs the same campaign"
+            )));
+        }
+        paths.push(std::path::PathBuf::from(f));
+    }
+    read_all(&paths, keep)
+}
+
 /// Reads every measurement file of a comparison: test names unique across the files, only
 /// the tests named in `keep` (all when empty), and no TWHC test (not comparable yet).
 pub fn read_all(files: &[std::path::PathBuf], keep: &[String]) -> Result<Vec<Measured>> {
