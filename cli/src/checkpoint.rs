@@ -261,12 +261,16 @@ pub fn read(dir: &Path) -> Result<Checkpoint> {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
             // A run's summary.json, a sweep's sweep.json, a calibration's calibrate.json, a
             // diagnosis's diagnose.json.
-            let done = ["summary.json", "sweep.json", "calibrate.json", "diagnose.json"]
-                .into_iter()
-                .find(|f| {
-                    std::fs::read_to_string(dir.join(f))
-                        .is_ok_and(|s| s.contains("\"complete\": true"))
-                });
+            let done = [
+                "summary.json",
+                "sweep.json",
+                "calibrate.json",
+                "diagnose.json",
+            ]
+            .into_iter()
+            .find(|f| {
+                std::fs::read_to_string(dir.join(f)).is_ok_and(|s| s.contains("\"complete\": true"))
+            });
             return Err(CliError::Input(if let Some(f) = done {
                 format!(
                     "{} holds a complete run ({f} says \"complete\": true): nothing to resume",

@@ -160,7 +160,10 @@ pub fn sentence(
     let where_ = if stages.is_empty() {
         String::new()
     } else {
-        format!(", mostly in the {} stage(s)", stages.join(", ").replace('_', "-"))
+        format!(
+            ", mostly in the {} stage(s)",
+            stages.join(", ").replace('_', "-")
+        )
     };
     if reduction >= MEANINGFUL_REDUCTION && !consistent {
         format!(
@@ -205,7 +208,11 @@ mod tests {
             .map(|i| {
                 let e = 1e-3 * i as f64 / (n - 1) as f64 * 10.0;
                 let x = i as f64 / (n - 1) as f64;
-                let q = if x < 0.6 { x / 0.6 } else { 1.0 - (x - 0.6) * 1.5 };
+                let q = if x < 0.6 {
+                    x / 0.6
+                } else {
+                    1.0 - (x - 0.6) * 1.5
+                };
                 point(e, 1e7 * q, -0.3 * e)
             })
             .collect();
@@ -217,7 +224,10 @@ mod tests {
             q: pts.iter().map(|p| p.q()).collect(),
             lateral: lat.then(|| pts.iter().map(|p| p.lateral_strain).collect()),
             off_envelope: 0,
-            origin: Origin { file: "t.csv".into(), line: 1 },
+            origin: Origin {
+                file: "t.csv".into(),
+                line: 1,
+            },
         };
         (t, pts)
     }
@@ -265,9 +275,25 @@ mod tests {
 
     #[test]
     fn the_sentence_says_whether_to_add_the_effect() {
-        let yes = sentence("rolling", 0.15, "-", 0.6, true, &["residual"], "grains roll");
+        let yes = sentence(
+            "rolling",
+            0.15,
+            "-",
+            0.6,
+            true,
+            &["residual"],
+            "grains roll",
+        );
         assert!(yes.contains("60 %") && yes.contains("residual") && yes.contains("grains roll"));
-        let lucky = sentence("rolling", 0.15, "-", 0.6, false, &["residual"], "grains roll");
+        let lucky = sentence(
+            "rolling",
+            0.15,
+            "-",
+            0.6,
+            false,
+            &["residual"],
+            "grains roll",
+        );
         assert!(lucky.contains("not on every test"), "{lucky}");
         let meh = sentence("rolling", 0.15, "-", 0.1, true, &[], "grains roll");
         assert!(meh.contains("no sign"), "{meh}");

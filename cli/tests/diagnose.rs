@@ -48,7 +48,16 @@ fn specimen() -> &'static Path {
         let p = scratch("specimen").join("coarse.txt");
         ok(
             bin()
-                .args(["pack", "--rmin", "2.0", "--threads", "1", "--seed", "1", "--out"])
+                .args([
+                    "pack",
+                    "--rmin",
+                    "2.0",
+                    "--threads",
+                    "1",
+                    "--seed",
+                    "1",
+                    "--out",
+                ])
                 .arg(&p)
                 .output()
                 .unwrap(),
@@ -60,10 +69,17 @@ fn specimen() -> &'static Path {
 
 /// The run flags of every diagnosis here (the fixtures' strain rate).
 fn args(campaign: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
-    let mut a: Vec<String> = ["diagnose", "--strain-rate", "0.5", "--threads", "1", "--json"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut a: Vec<String> = [
+        "diagnose",
+        "--strain-rate",
+        "0.5",
+        "--threads",
+        "1",
+        "--json",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     a.push("--measured".into());
     a.push(campaign.display().to_string());
     a.push("--specimen".into());
@@ -101,7 +117,12 @@ fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() 
     assert_eq!(ranking.len(), 6, "every registered effect is tried");
     for r in ranking {
         // The reduction and the every-fold flag are the ones its own numbers give.
-        let folds: Vec<f64> = r["fold_heldout_errors"].as_array().unwrap().iter().map(f).collect();
+        let folds: Vec<f64> = r["fold_heldout_errors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(f)
+            .collect();
         let rms = (folds.iter().map(|x| x * x).sum::<f64>() / folds.len() as f64).sqrt();
         assert!((rms - f(&r["heldout_error"])).abs() < 1e-12);
         assert!((f(&r["reduction"]) - (1.0 - rms / base)).abs() < 1e-12);
@@ -142,7 +163,11 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
         &c,
         &["--candidates", "glue", "softening, rolling"],
     );
-    refused(&["--candidates", "rolling,rolling"], &c, &["each name once"]);
+    refused(
+        &["--candidates", "rolling,rolling"],
+        &c,
+        &["each name once"],
+    );
     refused(&["--effect", "softening=50"], &c, &["softening", "50"]);
     refused(&["--effect", "glue=1"], &c, &["glue"]);
     refused(&["--budget", "3"], &c, &["--budget", "7 to 10000"]);
@@ -181,11 +206,13 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(!cut.join("model.toml").exists(), "killed before the end");
-    ok(
-        bin().arg("resume").arg(&cut).output().unwrap(),
-        "resume",
-    );
-    for f in ["diagnose.json", "ranking.csv", "model.toml", "baseline.toml"] {
+    ok(bin().arg("resume").arg(&cut).output().unwrap(), "resume");
+    for f in [
+        "diagnose.json",
+        "ranking.csv",
+        "model.toml",
+        "baseline.toml",
+    ] {
         let a = std::fs::read_to_string(whole.join(f)).unwrap();
         let b = std::fs::read_to_string(cut.join(f)).unwrap();
         assert_eq!(

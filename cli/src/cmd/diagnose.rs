@@ -15,8 +15,8 @@ use crate::calibrate::{self, Knob};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
 use crate::compare::campaign::{self, CurveTest, Measured};
-use crate::compare::{build_report, model_max_strain, report, run_campaign, run_test, STAGES};
 use crate::compare::RunSettings;
+use crate::compare::{build_report, model_max_strain, report, run_campaign, run_test, STAGES};
 use crate::diagnose::{self, Score};
 use crate::error::{CliError, Result};
 use crate::model::Model;
@@ -140,7 +140,10 @@ fn curves(measured: Vec<Measured>) -> Result<Vec<CurveTest>> {
             format!(
                 "{} ({})",
                 out.len(),
-                out.iter().map(|t| t.name.as_str()).collect::<Vec<_>>().join(", ")
+                out.iter()
+                    .map(|t| t.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             "2 or more: held-out ranking fits on all tests but one and scores the one left out, \
              so a single test leaves nothing to fit on (for one test use `dem-cli calibrate`)",
@@ -494,8 +497,7 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
         job.budget
     );
     let start_error = diagnose::rms(ev.scores(&job.start, &all)?.iter().map(|s| s.error));
-    let (baseline, baseline_error) =
-        ev.fit(&base_knobs, &job.start, &all, job.budget, RHO_BASE)?;
+    let (baseline, baseline_error) = ev.fit(&base_knobs, &job.start, &all, job.budget, RHO_BASE)?;
     eprintln!(
         "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",
         ev.runs()
@@ -667,9 +669,7 @@ fn finish(
     atomic::write(&dir.join("model.toml"), best_model.to_toml().as_bytes())?;
     atomic::write(&dir.join("baseline.toml"), d.baseline.to_toml().as_bytes())?;
     let mut ranking_json = Vec::new();
-    let mut csv = String::from(
-        "rank,effect,value,unit,heldout_error,reduction,stages\n",
-    );
+    let mut csv = String::from("rank,effect,value,unit,heldout_error,reduction,stages\n");
     for (r, c) in ranked.iter().enumerate() {
         let (d0, reduction, stages, sentence) = entry(c);
         let _ = writeln!(
@@ -699,7 +699,11 @@ fn finish(
         }));
     }
     atomic::write(&dir.join("ranking.csv"), csv.as_bytes())?;
-    let files: Vec<String> = job.files.iter().map(|f| format!("--measured {}", f.0)).collect();
+    let files: Vec<String> = job
+        .files
+        .iter()
+        .map(|f| format!("--measured {}", f.0))
+        .collect();
     let common = format!(
         "--specimen DIR/specimen.txt --strain-rate {} --output-every {} --precision {} --seed {}",
         job.strain_rate,
@@ -784,7 +788,11 @@ fn finish(
             c.value(),
             c.heldout,
             100.0 * reduction,
-            if stages.is_empty() { "-".to_string() } else { stages.join(", ") }
+            if stages.is_empty() {
+                "-".to_string()
+            } else {
+                stages.join(", ")
+            }
         );
     }
     println!("{verdict}");
@@ -795,7 +803,10 @@ fn finish(
         dir.display()
     );
     for c in &commands {
-        println!("reproduce: {}", c.replace("DIR", &dir.display().to_string()));
+        println!(
+            "reproduce: {}",
+            c.replace("DIR", &dir.display().to_string())
+        );
     }
     Ok(())
 }

@@ -214,7 +214,10 @@ pub fn fingerprint(files: &[std::path::PathBuf]) -> Result<Vec<(String, u64)>> {
     let mut out = Vec::new();
     for f in files {
         let read = |e: std::io::Error| {
-            CliError::Input(format!("cannot read the measurement file {}: {e}", f.display()))
+            CliError::Input(format!(
+                "cannot read the measurement file {}: {e}",
+                f.display()
+            ))
         };
         let abs = std::fs::canonicalize(f).map_err(read)?;
         let bytes = std::fs::read(&abs).map_err(read)?;
