@@ -1,0 +1,28 @@
+//! Helpers the binary-driving test files share: the binary, a fresh scratch folder, and a
+//! check that a run succeeded (its stderr in the failure message).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+/// The dem-cli binary under test.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_dem-cli"))
+}
+
+/// A fresh, empty folder `dem-{suite}-{pid}-{name}` in the temporary directory.
+pub fn scratch(suite: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dem-{suite}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `out`, after checking that the run behind it succeeded.
+pub fn ok(out: Output, what: &str) -> Output {
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
