@@ -19,27 +19,7 @@ fn scratch(name: &str) -> PathBuf {
 /// The coarse specimen every run here shares, packed once by the binary.
 fn specimen() -> &'static Path {
     static SPEC: OnceLock<PathBuf> = OnceLock::new();
-    SPEC.get_or_init(|| {
-        let p = scratch("specimen").join("coarse.txt");
-        ok(
-            bin()
-                .args([
-                    "pack",
-                    "--rmin",
-                    "2.0",
-                    "--threads",
-                    "1",
-                    "--seed",
-                    "3",
-                    "--out",
-                ])
-                .arg(&p)
-                .output()
-                .unwrap(),
-            "pack",
-        );
-        p
-    })
+    SPEC.get_or_init(|| common::coarse_specimen("calibrate", "3"))
 }
 
 const RATE: &str = "0.5";

@@ -31,27 +31,7 @@ fn fixture(name: &str) -> PathBuf {
 /// The specimen diagnose runs on (seed 1, not one of the fixtures' packing seeds).
 fn specimen() -> &'static Path {
     static SPEC: OnceLock<PathBuf> = OnceLock::new();
-    SPEC.get_or_init(|| {
-        let p = scratch("specimen").join("coarse.txt");
-        ok(
-            bin()
-                .args([
-                    "pack",
-                    "--rmin",
-                    "2.0",
-                    "--threads",
-                    "1",
-                    "--seed",
-                    "1",
-                    "--out",
-                ])
-                .arg(&p)
-                .output()
-                .unwrap(),
-            "pack",
-        );
-        p
-    })
+    SPEC.get_or_init(|| common::coarse_specimen("diagnose", "1"))
 }
 
 /// The run flags of every diagnosis here (the fixtures' strain rate).

@@ -26,3 +26,27 @@ pub fn ok(out: Output, what: &str) -> Output {
     );
     out
 }
+
+/// A coarse specimen (Rmin 2 mm, about 300 disks) packed by the binary with `seed` into a
+/// fresh folder of `suite`.
+pub fn coarse_specimen(suite: &str, seed: &str) -> PathBuf {
+    let p = scratch(suite, "specimen").join("coarse.txt");
+    ok(
+        bin()
+            .args([
+                "pack",
+                "--rmin",
+                "2.0",
+                "--threads",
+                "1",
+                "--seed",
+                seed,
+                "--out",
+            ])
+            .arg(&p)
+            .output()
+            .unwrap(),
+        "pack",
+    );
+    p
+}
