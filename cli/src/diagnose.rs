@@ -8,7 +8,7 @@
 //! kn/ks twice the truth).
 
 use crate::compare::campaign::CurveTest;
-use crate::compare::{compare_curve, interpolate, STAGES};
+use crate::compare::{compare_curve, interpolate, peak_index, STAGES};
 use crate::lab::triaxial::CurvePoint;
 use serde::{Deserialize, Serialize};
 
@@ -39,18 +39,40 @@ pub struct Score {
 /// strain difference at the same aligned strains over the largest measured |volumetric
 /// strain|.
 pub fn score(t: &CurveTest, model: &[CurvePoint]) -> Score {
+    assess(t, model).0
+}
+
+/// The score and its residual vector: the terms whose squares add up to the score's
+/// error squared (q and volumetric differences over their scales, each over the square root
+/// of twice the point count; q alone without a measured lateral strain), for a least-squares
+/// step on the model's knobs.
+pub fn assess(t: &CurveTest, model: &[CurvePoint]) -> (Score, Vec<f64>) {
     let c = compare_curve(t, model);
+    // compare's scale: the measured q at its peak.
+    let qp = t.q.get(peak_index(&t.q)).map_or(0.0, |q| q.abs());
+    let q_scale = if qp > 0.0 { qp } else { 1.0 };
+    let mut residual: Vec<f64> = c
+        .aligned
+        .iter()
+        .zip(&t.q)
+        .map(|(a, q)| (a - q) / q_scale)
+        .collect();
     let peak_ratio = if c.peak.model > 0.0 && c.peak.measured > 0.0 {
         c.peak.measured / c.peak.model
     } else {
         1.0
     };
     let Some(lat) = &t.lateral else {
-        return Score {
-            error: c.error,
-            stages: c.stage_errors,
-            peak_ratio,
-        };
+        let w = 1.0 / (residual.len().max(1) as f64).sqrt();
+        residual.iter_mut().for_each(|r| *r *= w);
+        return finite((
+            Score {
+                error: c.error,
+                stages: c.stage_errors,
+                peak_ratio,
+            },
+            residual,
+        ));
     };
     let me: Vec<f64> = model.iter().map(|p| p.axial_strain).collect();
     let mv: Vec<f64> = model.iter().map(|p| p.volumetric_strain).collect();
@@ -69,6 +91,7 @@ pub fn score(t: &CurveTest, model: &[CurvePoint]) -> Score {
     for (i, (&e, &s)) in t.strain.iter().zip(&c.stage_of).enumerate() {
         let at = if s >= 2 { e + c.peak_shift } else { e };
         let d = (interpolate(&me, &mv, at) - measured_v[i]) / scale;
+        residual.push(d);
         sums[s] += d * d;
         counts[s] += 1;
     }
@@ -82,11 +105,134 @@ pub fn score(t: &CurveTest, model: &[CurvePoint]) -> Score {
     let n: usize = counts.iter().sum();
     let v = (sums.iter().sum::<f64>() / n.max(1) as f64).sqrt();
     let error = ((c.error * c.error + v * v) / 2.0).sqrt();
-    Score {
-        error: if error.is_finite() { error } else { 1.0 },
-        stages,
-        peak_ratio,
+    let w = 1.0 / (2.0 * n.max(1) as f64).sqrt();
+    residual.iter_mut().for_each(|r| *r *= w);
+    finite((
+        Score {
+            error,
+            stages,
+            peak_ratio,
+        },
+        residual,
+    ))
+}
+
+/// A non-finite score (a model run gone wrong) counts as an error of 1, the whole peak, with
+/// a residual of the same norm, so that a step never heads for it.
+fn finite((s, r): (Score, Vec<f64>)) -> (Score, Vec<f64>) {
+    if s.error.is_finite() && r.iter().all(|x| x.is_finite()) {
+        return (s, r);
     }
+    let w = 1.0 / (r.len().max(1) as f64).sqrt();
+    let n = r.len().max(1);
+    (
+        Score {
+            error: 1.0,
+            stages: s.stages,
+            peak_ratio: if s.peak_ratio.is_finite() { s.peak_ratio } else { 1.0 },
+        },
+        vec![w; n],
+    )
+}
+
+/// The mean of replica curves (the same test on specimens packed with different seeds), at
+/// the first curve's axial strains: the micro-model's expected curve, which is what a lab
+/// specimen of millions of grains measures, rather than one coarse packing's. Each other
+/// curve is interpolated linearly (held at its ends). The bond-break counts are the rounded
+/// means.
+pub fn mean_curve(curves: &[Vec<CurvePoint>]) -> Vec<CurvePoint> {
+    let Some(first) = curves.first() else {
+        return Vec::new();
+    };
+    if curves.len() == 1 {
+        return first.clone();
+    }
+    let k = curves.len() as f64;
+    let axes: Vec<Vec<f64>> = curves
+        .iter()
+        .map(|c| c.iter().map(|p| p.axial_strain).collect())
+        .collect();
+    let fields: [fn(&CurvePoint) -> f64; 6] = [
+        |p| p.lateral_strain,
+        |p| p.volumetric_strain,
+        |p| p.sigma1,
+        |p| p.sigma3,
+        |p| p.broken_tension as f64,
+        |p| p.broken_shear as f64,
+    ];
+    let values: Vec<Vec<Vec<f64>>> = curves
+        .iter()
+        .map(|c| fields.iter().map(|&f| c.iter().map(f).collect()).collect())
+        .collect();
+    first
+        .iter()
+        .map(|p| {
+            let mut m = [0.0f64; 6];
+            for (c, ax) in values.iter().zip(&axes) {
+                for (j, v) in c.iter().enumerate() {
+                    m[j] += if ax.is_empty() {
+                        0.0
+                    } else {
+                        interpolate(ax, v, p.axial_strain)
+                    };
+                }
+            }
+            CurvePoint {
+                axial_strain: p.axial_strain,
+                lateral_strain: m[0] / k,
+                volumetric_strain: m[1] / k,
+                sigma1: m[2] / k,
+                sigma3: m[3] / k,
+                broken_tension: (m[4] / k).round() as usize,
+                broken_shear: (m[5] / k).round() as usize,
+            }
+        })
+        .collect()
+}
+
+/// One regularised Gauss-Newton step on knobs: the `du` that minimises
+/// `|r + J du|^2 + damping * mean(diag JᵀJ) * |du|^2` over the tests in `fit`, where
+/// `jacobian[j][i]` is the derivative of test i's residual in knob j and `r[i]` test i's
+/// residual. Zero when the residuals do not move with the knobs.
+pub fn gauss_newton_step(
+    jacobian: &[Vec<Vec<f64>>],
+    r: &[Vec<f64>],
+    fit: &[usize],
+    damping: f64,
+) -> Vec<f64> {
+    let p = jacobian.len();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(p, p);
+    let mut b = nalgebra::DVector::<f64>::zeros(p);
+    for &i in fit {
+        for j in 0..p {
+            for l in 0..p {
+                a[(j, l)] += dot(&jacobian[j][i], &jacobian[l][i]);
+            }
+            b[j] -= dot(&jacobian[j][i], &r[i]);
+        }
+    }
+    let scale = (0..p).map(|j| a[(j, j)]).sum::<f64>() / p.max(1) as f64;
+    if !(scale.is_finite() && scale > 0.0) {
+        return vec![0.0; p];
+    }
+    for j in 0..p {
+        a[(j, j)] += damping * scale;
+    }
+    match a.cholesky() {
+        Some(c) => {
+            let du = c.solve(&b);
+            if du.iter().all(|x| x.is_finite()) {
+                du.iter().copied().collect()
+            } else {
+                vec![0.0; p]
+            }
+        }
+        None => vec![0.0; p],
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The RMS of the errors (0 for none).
@@ -261,6 +407,69 @@ mod tests {
         for e in s.stages.iter().flatten() {
             assert!((e - 0.1).abs() < 1e-9, "{s:?}");
         }
+    }
+
+    #[test]
+    fn the_residual_squares_add_up_to_the_error_squared() {
+        for lat in [true, false] {
+            let (t, pts) = measured(101, lat);
+            // Off in q by a ramp and in the lateral strain by a factor: both terms non-zero.
+            let off: Vec<CurvePoint> = pts
+                .iter()
+                .map(|p| point(p.axial_strain, 1.1 * p.q() + 2e5, 1.5 * p.lateral_strain))
+                .collect();
+            let (s, r) = assess(&t, &off);
+            let norm = r.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!(s.error > 0.05, "{s:?}");
+            assert!((norm - s.error).abs() < 1e-12 * s.error, "{norm} vs {s:?}");
+            assert_eq!(r.len(), if lat { 202 } else { 101 });
+        }
+    }
+
+    #[test]
+    fn a_gauss_newton_step_solves_a_linear_least_squares_problem() {
+        // Residuals r(u) = r0 + J u of two knobs over two tests, zero at u* = (0.3, -0.2):
+        // undamped, one step lands on u*; a test left out of the fit is not used.
+        let j = [[1.0, 2.0, 0.5], [0.0, 1.0, -1.0]];
+        let target = [0.3, -0.2];
+        let jac: Vec<Vec<Vec<f64>>> = (0..2)
+            .map(|k| vec![j[k].to_vec(), j[k].to_vec(), vec![1e9; 3]])
+            .collect();
+        let r0: Vec<f64> = (0..3)
+            .map(|i| -(j[0][i] * target[0] + j[1][i] * target[1]))
+            .collect();
+        let r = vec![r0.clone(), r0, vec![1e9; 3]];
+        let du = gauss_newton_step(&jac, &r, &[0, 1], 0.0);
+        assert!((du[0] - 0.3).abs() < 1e-12 && (du[1] + 0.2).abs() < 1e-12, "{du:?}");
+        // Damping shortens the step; residuals that do not move give no step.
+        let damped = gauss_newton_step(&jac, &r, &[0, 1], 0.5);
+        assert!(damped[0].abs() < 0.3 && damped[0] > 0.0, "{damped:?}");
+        let flat = vec![vec![vec![0.0; 3]; 3]; 2];
+        assert_eq!(gauss_newton_step(&flat, &r, &[0, 1], 0.01), vec![0.0, 0.0]);
+    }
+
+    #[test]
+    fn the_mean_of_two_linear_curves_sampled_apart_is_their_midline() {
+        // q = 1e9 e and q = 3e9 e (lateral -0.2 e and -0.4 e), the second on other strains:
+        // linear interpolation is exact on lines, so the mean is q = 2e9 e, lateral -0.3 e.
+        let a: Vec<CurvePoint> = (0..11)
+            .map(|i| point(1e-3 * i as f64, 1e9 * 1e-3 * i as f64, -0.2e-3 * i as f64))
+            .collect();
+        let b: Vec<CurvePoint> = (0..8)
+            .map(|i| {
+                let e = 1.5e-3 * i as f64;
+                point(e, 3e9 * e, -0.4 * e)
+            })
+            .collect();
+        let m = mean_curve(&[a.clone(), b]);
+        assert_eq!(m.len(), a.len());
+        for (p, q) in m.iter().zip(&a) {
+            assert_eq!(p.axial_strain, q.axial_strain);
+            assert!((p.q() - 2e9 * p.axial_strain).abs() < 1e-3, "{p:?}");
+            assert!((p.lateral_strain + 0.3 * p.axial_strain).abs() < 1e-15, "{p:?}");
+        }
+        // One curve is its own mean.
+        assert_eq!(mean_curve(&[a.clone()]), a);
     }
 
     #[test]

@@ -34,7 +34,8 @@ fn specimen() -> &'static Path {
     SPEC.get_or_init(|| common::coarse_specimen("diagnose", "1"))
 }
 
-/// The run flags of every diagnosis here (the fixtures' strain rate).
+/// The run flags of every diagnosis here (the fixtures' strain rate): on the seed-1 specimen
+/// file, or, when `extra` asks for `--replicas`, on specimens diagnose packs itself.
 fn args(campaign: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
     let mut a: Vec<String> = [
         "diagnose",
@@ -49,8 +50,12 @@ fn args(campaign: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
     .collect();
     a.push("--measured".into());
     a.push(campaign.display().to_string());
-    a.push("--specimen".into());
-    a.push(specimen().display().to_string());
+    if extra.contains(&"--replicas") {
+        a.extend(["--rmin".into(), "2.0".into()]);
+    } else {
+        a.push("--specimen".into());
+        a.push(specimen().display().to_string());
+    }
     a.push("--out".into());
     a.push(out.display().to_string());
     a.extend(extra.iter().map(|s| s.to_string()));
@@ -138,6 +143,14 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
     refused(&["--effect", "softening=50"], &c, &["softening", "50"]);
     refused(&["--effect", "glue=1"], &c, &["glue"]);
     refused(&["--budget", "3"], &c, &["--budget", "7 to 10000"]);
+    refused(&["--replicas", "0"], &c, &["--replicas", "0", "1 to 64"]);
+    // args() passes --specimen unless --replicas is asked for; here both.
+    let mut both = args(&c, &scratch("bad").join("out"), &["--replicas", "2"]);
+    both.extend(["--specimen".into(), specimen().display().to_string()]);
+    let o = bin().args(&both).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--replicas") && err.contains("1 with --specimen"), "{err}");
     refused(
         &["--test", "triaxial-2MPa"],
         &c,
@@ -145,13 +158,17 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
     );
 }
 
+/// Also: two replica specimens on two threads give the same bytes as on one thread.
 #[test]
 fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
     let dir = scratch("resume");
     let c = fixture("rolling-pack101.csv");
-    let small = ["--candidates", "rolling", "--budget", "7"];
+    let small = ["--candidates", "rolling", "--budget", "7", "--replicas", "2"];
     let whole = dir.join("whole");
-    diagnose(&c, &whole, &small);
+    let mut two = args(&c, &whole, &small);
+    let t = two.iter().position(|a| a == "--threads").unwrap();
+    two[t + 1] = "2".into();
+    ok(bin().args(&two).output().unwrap(), "diagnose on 2 threads");
     let cut = dir.join("cut");
     let mut child = bin()
         .args(args(&c, &cut, &small))
@@ -164,7 +181,7 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
     loop {
         std::thread::sleep(Duration::from_millis(50));
         if cut.join("checkpoint.bin").is_file()
-            && std::fs::metadata(cut.join("checkpoint.bin")).unwrap().len() > 600
+            && std::fs::metadata(cut.join("checkpoint.bin")).unwrap().len() > 4000
         {
             break;
         }
@@ -179,6 +196,7 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
         "ranking.csv",
         "model.toml",
         "baseline.toml",
+        "specimen-2.txt",
     ] {
         let a = std::fs::read_to_string(whole.join(f)).unwrap();
         let b = std::fs::read_to_string(cut.join(f)).unwrap();

@@ -35,6 +35,12 @@ use std::sync::Mutex;
 pub const DEFAULT_BUDGET: usize = 20;
 /// Largest budget accepted.
 pub const MAX_BUDGET: usize = 10_000;
+/// Without `--replicas`, a packed diagnosis averages enough specimens to hold about this
+/// many disks in all (4 at Rmin 2.0 mm, 1 at Rmin 1.0 mm): at 300 disks one packing's curve
+/// scatters about the expected curve by more than most effects move it (docs/diagnosis.md).
+pub const REPLICA_DISKS: usize = 1200;
+/// Largest `--replicas` accepted.
+pub const MAX_REPLICAS: usize = 64;
 /// COBYLA's first step for the baseline, in the unit box: a factor of 1.17 on a modulus or a
 /// strength, 0.04 on fric, 0.09 on kn/ks. Calibrate's 0.1 (a factor of 1.7) is too coarse
 /// for a budget of 20 from a preset that is already near: the first simplex overshoots and
@@ -72,6 +78,10 @@ pub struct DiagnoseArgs {
     /// The specimen, loaded or packed once (the same for every run).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
+    /// Specimens each model run is averaged over, packed with seeds --seed, --seed + 1, ...
+    /// (default: enough for about 1,200 disks in all; 1 with --specimen).
+    #[arg(long, value_name = "K")]
+    pub replicas: Option<usize>,
 }
 
 /// Everything a diagnosis needs to start or resume (the checkpoint's configuration).
@@ -88,11 +98,15 @@ struct Job {
     precision_f32: bool,
     seed: u64,
     threads: usize,
-    specimen: String,
+    /// The replica specimens (text), the first packed with `seed`, the next with `seed + 1`...
+    specimens: Vec<String>,
+    /// The packing flags that remake them (None when the one specimen was a file).
+    pack_flags: Option<String>,
     json: bool,
 }
 
 impl Job {
+    /// The settings of replica 0; replica k runs with the seed plus k, like its packing.
     fn settings(&self) -> RunSettings {
         RunSettings {
             strain_rate: self.strain_rate,
@@ -152,16 +166,16 @@ fn curves(measured: Vec<Measured>) -> Result<Vec<CurveTest>> {
     Ok(out)
 }
 
-/// One cached model run: the model's key, the test, its score.
-type Entry = (u64, usize, Score);
+/// One cached model run: the model's key, the test, its score and residual vector.
+type Entry = (u64, usize, Score, Vec<f64>);
 
 /// Runs and scores the model through tests, through the cache.
 struct Evaluator<'a> {
     tests: &'a [CurveTest],
-    spec: &'a Specimen,
+    specs: &'a [Specimen],
     settings: RunSettings,
     pool: &'a rayon::ThreadPool,
-    cache: Mutex<BTreeMap<(u64, usize), Score>>,
+    cache: Mutex<BTreeMap<(u64, usize), (Score, Vec<f64>)>>,
     dir: &'a Path,
     job: &'a Job,
     /// Held while the checkpoint is written (chains finish runs concurrently).
@@ -178,9 +192,14 @@ impl Evaluator<'_> {
         self.scores_of(&pairs)
     }
 
-    /// The scores of `(model, test)` pairs: the cached ones at once, the others run in
-    /// parallel (one thread each), each cached and checkpointed as it finishes.
     fn scores_of(&self, pairs: &[(Model, usize)]) -> Result<Vec<Score>> {
+        Ok(self.assess(pairs)?.into_iter().map(|a| a.0).collect())
+    }
+
+    /// The scores and residuals of `(model, test)` pairs: the cached ones at once, the
+    /// others run in parallel (one thread each, each over the replica specimens), each cached
+    /// and checkpointed as it finishes.
+    fn assess(&self, pairs: &[(Model, usize)]) -> Result<Vec<(Score, Vec<f64>)>> {
         let keys: Vec<(u64, usize)> = pairs
             .iter()
             .map(|(m, i)| key(m).map(|k| (k, *i)))
@@ -200,15 +219,25 @@ impl Evaluator<'_> {
                 }
                 let (m, i) = &pairs[j];
                 let t = &self.tests[*i];
-                let r = run_test(
-                    self.spec,
-                    m,
-                    &self.settings,
-                    t.confining,
-                    model_max_strain(t),
-                    false,
-                )?;
-                let s = diagnose::score(t, &r.curve);
+                let curves: Vec<Vec<_>> = (0..self.specs.len())
+                    .into_par_iter()
+                    .map(|k| {
+                        let settings = RunSettings {
+                            seed: self.settings.seed.wrapping_add(k as u64),
+                            ..self.settings
+                        };
+                        run_test(
+                            &self.specs[k],
+                            m,
+                            &settings,
+                            t.confining,
+                            model_max_strain(t),
+                            false,
+                        )
+                        .map(|r| r.curve)
+                    })
+                    .collect::<Result<_>>()?;
+                let s = diagnose::assess(t, &diagnose::mean_curve(&curves));
                 self.cache.lock().expect("cache").insert(keys[j], s);
                 self.save()?;
                 let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -219,7 +248,7 @@ impl Evaluator<'_> {
             })
         })?;
         let c = self.cache.lock().expect("cache");
-        Ok(keys.iter().map(|k| c[k]).collect())
+        Ok(keys.iter().map(|k| c[k].clone()).collect())
     }
 
     fn interrupted(&self) -> CliError {
@@ -236,7 +265,9 @@ impl Evaluator<'_> {
 
     fn entries(&self) -> Vec<Entry> {
         let c = self.cache.lock().expect("cache");
-        c.iter().map(|(&(k, i), &s)| (k, i, s)).collect()
+        c.iter()
+            .map(|(&(k, i), (s, r))| (k, i, *s, r.clone()))
+            .collect()
     }
 
     fn save(&self) -> Result<()> {
@@ -367,7 +398,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         precision_f32: a.run.precision == crate::args::Precision::F32,
         seed: a.run.seed,
         threads: a.run.threads,
-        specimen: String::new(),
+        specimens: Vec::new(),
+        pack_flags: None,
         json: a.json,
     };
     curves(job.measured()?)?;
@@ -379,12 +411,63 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
             "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted diagnosis)",
         ));
     }
-    let (spec, _) = a.specimen.obtain(&start, &a.run)?;
-    job.specimen = spec.to_text();
+    let sp = &a.specimen;
+    let replicas = match (a.replicas, &sp.specimen) {
+        (Some(k), _) if !(1..=MAX_REPLICAS).contains(&k) => {
+            return Err(CliError::bad(
+                "--replicas",
+                k,
+                &format!("1 to {MAX_REPLICAS} specimens"),
+            ))
+        }
+        (Some(k), Some(f)) if k > 1 => {
+            return Err(CliError::bad(
+                "--replicas",
+                k,
+                &format!(
+                    "1 with --specimen ({} is one packing; drop --specimen to pack {k} with seeds {} to {})",
+                    f.display(),
+                    a.run.seed,
+                    a.run.seed + k as u64 - 1
+                ),
+            ))
+        }
+        (Some(k), _) => k,
+        (None, Some(_)) => 1,
+        (None, None) => {
+            let n = sp.pack_config(&start, &a.run)?.disk_count().max(1);
+            ((REPLICA_DISKS as f64 / n as f64).round() as usize).clamp(1, MAX_REPLICAS)
+        }
+    };
+    for k in 0..replicas {
+        let run = RunArgs {
+            seed: a.run.seed + k as u64,
+            ..a.run.clone()
+        };
+        let (spec, _) = sp.obtain(&start, &run)?;
+        job.specimens.push(spec.to_text());
+    }
+    if sp.specimen.is_none() {
+        job.pack_flags = Some(format!(
+            "--rmin {} --rratio {} --width {} --height {} --porosity {} --replicas {replicas}",
+            sp.rmin, sp.rratio, sp.width, sp.height, sp.porosity
+        ));
+    }
     create_dir(&dir)?;
-    atomic::write(&dir.join("specimen.txt"), job.specimen.as_bytes())?;
+    for (k, text) in job.specimens.iter().enumerate() {
+        atomic::write(&dir.join(specimen_file(k)), text.as_bytes())?;
+    }
     atomic::write(&dir.join("start.toml"), job.start.to_toml().as_bytes())?;
     execute(&dir, &job, Vec::new())
+}
+
+/// The file replica `k` (from 0) is saved in: `specimen.txt`, `specimen-2.txt`, ...
+fn specimen_file(k: usize) -> String {
+    if k == 0 {
+        "specimen.txt".into()
+    } else {
+        format!("specimen-{}.txt", k + 1)
+    }
 }
 
 /// Continues the diagnosis checkpointed in `dir`.
@@ -403,15 +486,15 @@ pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
 /// The effect values each candidate is run at, as fractions of the effect's useful maximum
 /// (`useful_max` in its registry entry): a ladder over the useful range, strong values
 /// included.
-pub const SCAN: [f64; 5] = [0.125, 0.25, 0.5, 0.75, 1.0];
-
-/// `m` with both bond strengths times `f`.
-fn stronger(m: &Model, f: f64) -> Model {
-    let mut m = *m;
-    m.pb_ten *= f;
-    m.pb_coh *= f;
-    m
-}
+pub const SCAN: [f64; 3] = [0.25, 0.5, 1.0];
+/// The forward-difference step of the Jacobian in the unit box of each base knob (a factor
+/// of 1.3 on a modulus or a strength): large enough to rise above the scatter of a
+/// replica-averaged curve, small enough to stay near linear.
+const JACOBIAN_STEP: f64 = 0.05;
+/// Tikhonov damping of the refit step, as a fraction of the mean diagonal of JᵀJ.
+const REFIT_DAMPING: f64 = 0.01;
+/// Largest refit move of one knob in the unit box (a factor of about 3 on a modulus).
+const REFIT_MAX_STEP: f64 = 0.2;
 
 /// What one candidate (or the baseline, `effect` None) scored.
 struct Candidate {
@@ -444,22 +527,32 @@ fn argmin(n: usize, f: impl Fn(usize) -> f64) -> usize {
 
 fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
     let tests = curves(job.measured()?)?;
-    let spec = Specimen::parse(&job.specimen, "the diagnosis's specimen")?;
+    let specs: Vec<Specimen> = job
+        .specimens
+        .iter()
+        .enumerate()
+        .map(|(k, t)| Specimen::parse(t, &format!("the diagnosis's {}", specimen_file(k))))
+        .collect::<Result<_>>()?;
     let pool = crate::args::thread_pool(job.threads)?;
     crate::interrupt::install();
     let ev = Evaluator {
         tests: &tests,
-        spec: &spec,
+        specs: &specs,
         settings: job.settings(),
         pool: &pool,
-        cache: Mutex::new(cache.into_iter().map(|(k, i, s)| ((k, i), s)).collect()),
+        cache: Mutex::new(
+            cache
+                .into_iter()
+                .map(|(k, i, s, r)| ((k, i), (s, r)))
+                .collect(),
+        ),
         dir,
         job,
         saving: Mutex::new(()),
     };
     let result = diagnose_all(&ev, job, &tests);
     match result {
-        Ok(d) => finish(dir, job, &tests, &spec, &pool, &ev, d),
+        Ok(d) => finish(dir, job, &tests, &specs[0], &pool, &ev, d),
         Err(e) => {
             if matches!(e, CliError::Interrupted(_)) {
                 ev.save()?;
@@ -502,10 +595,18 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
         "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",
         ev.runs()
     );
-    // The scan: the baseline, and each effect at each ladder value on it; then each of these
-    // with the bond strengths scaled so that the mean peak matches (the strength shift an
-    // effect brings, taken back in one secant step; for the baseline, what its calibration
-    // left).
+    // The Jacobian of the residuals in the base knobs at the calibrated baseline (forward
+    // differences in the unit box), shared by every refit below.
+    let u0: Vec<f64> = base_knobs.iter().map(|k| k.unit(k.get(&baseline))).collect();
+    let probes: Vec<(Model, f64)> = (0..base_knobs.len())
+        .map(|j| {
+            let mut u = u0.clone();
+            let h = if u[j] + JACOBIAN_STEP <= 1.0 { JACOBIAN_STEP } else { -JACOBIAN_STEP };
+            u[j] += h;
+            calibrate::model_at(&base_knobs, &baseline, &u).map(|m| (m, h))
+        })
+        .collect::<Result<_>>()?;
+    // The scan: the baseline, and each effect at each ladder value on it.
     let effects = job.effects();
     let mut scan: Vec<(Option<usize>, Model)> = vec![(None, baseline)];
     for (e, d) in effects.iter().enumerate() {
@@ -516,57 +617,99 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
         }
     }
     eprintln!(
-        "scanning {} effect(s) at {:?} x their useful maximum, then with the peak matched: {} model runs",
+        "scanning {} effect(s) at {:?} x their useful maximum on the baseline, then refitting the base knobs with each, once per fold: {} model runs",
         effects.len(),
         SCAN,
-        2 * scan.len() * n
+        (probes.len() + scan.len() * (1 + n)) * n
     );
-    let pairs = |ms: &[(Option<usize>, Model)]| -> Vec<(Model, usize)> {
-        ms.iter()
-            .flat_map(|(_, m)| all.iter().map(move |&i| (*m, i)))
-            .collect()
+    let pairs = |ms: &mut dyn Iterator<Item = Model>| -> Vec<(Model, usize)> {
+        ms.flat_map(|m| all.iter().map(move |&i| (m, i))).collect()
     };
-    let first = ev.scores_of(&pairs(&scan))?;
-    let matched: Vec<(Option<usize>, Model)> = scan
-        .iter()
-        .enumerate()
-        .map(|(j, (e, m))| {
-            let ratios = &first[j * n..(j + 1) * n];
-            let f = (ratios.iter().map(|s| s.peak_ratio.ln()).sum::<f64>() / n as f64).exp();
-            (*e, stronger(m, f))
+    let first = ev.assess(&pairs(
+        &mut probes.iter().map(|p| p.0).chain(scan.iter().map(|p| p.1)),
+    ))?;
+    let residual_of = |runs: &[(Score, Vec<f64>)]| -> Vec<Vec<f64>> {
+        runs.iter().map(|r| r.1.clone()).collect()
+    };
+    let r0 = residual_of(&first[probes.len() * n..(probes.len() + 1) * n]);
+    let jacobian: Vec<Vec<Vec<f64>>> = (0..probes.len())
+        .map(|j| {
+            (0..n)
+                .map(|i| {
+                    first[j * n + i]
+                        .1
+                        .iter()
+                        .zip(&r0[i])
+                        .map(|(a, b)| (a - b) / probes[j].1)
+                        .collect()
+                })
+                .collect()
         })
         .collect();
-    let second = ev.scores_of(&pairs(&matched))?;
-    let points: Vec<(Option<usize>, Model, &[Score])> = scan
+    let scanned = &first[probes.len() * n..];
+    // The refits: each scanned model with its base knobs moved by one regularised
+    // Gauss-Newton step fitted on all tests but the one left out. An effect is judged with
+    // the baseline recalibrated around it (else the baseline, which has already absorbed
+    // part of the effect, counts it twice), and the baseline is judged refitted the same
+    // way, so that neither has seen the test it is scored on.
+    let mut refits: Vec<(Option<usize>, Model, usize)> = Vec::new();
+    for (j, (e, m)) in scan.iter().enumerate() {
+        let r = residual_of(&scanned[j * n..(j + 1) * n]);
+        for k in 0..n {
+            let fit: Vec<usize> = (0..n).filter(|&i| i != k).collect();
+            let du = diagnose::gauss_newton_step(&jacobian, &r, &fit, REFIT_DAMPING);
+            let u: Vec<f64> = u0
+                .iter()
+                .zip(&du)
+                .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
+                .collect();
+            refits.push((*e, calibrate::model_at(&base_knobs, m, &u)?, k));
+        }
+    }
+    let second = ev.scores_of(&pairs(&mut refits.iter().map(|p| p.1)))?;
+    // The points each candidate may choose from: its scanned models, and their refits.
+    let points: Vec<(Option<usize>, Model, Vec<Score>)> = scan
         .iter()
         .enumerate()
-        .map(|(j, (e, m))| (*e, *m, &first[j * n..(j + 1) * n]))
+        .map(|(j, (e, m))| (*e, *m, scanned[j * n..(j + 1) * n].iter().map(|r| r.0).collect()))
         .chain(
-            matched
+            refits
                 .iter()
                 .enumerate()
-                .map(|(j, (e, m))| (*e, *m, &second[j * n..(j + 1) * n])),
+                .map(|(j, (e, m, _))| (*e, *m, second[j * n..(j + 1) * n].to_vec())),
         )
         .collect();
-    // The folds: each candidate takes its point best on the other tests, and is scored on
-    // the test left out with it.
+    // The folds: each candidate takes its point best on the other tests (a refit only if it
+    // was fitted without the test left out), and is scored with it on the test left out.
     let mut candidates = Vec::new();
     let models: Vec<Option<usize>> = std::iter::once(None)
         .chain((0..effects.len()).map(Some))
         .collect();
+    let held_out_by: Vec<Option<usize>> = std::iter::repeat(None)
+        .take(scan.len())
+        .chain(refits.iter().map(|r| Some(r.2)))
+        .collect();
     for c in models {
-        let mine: Vec<&(Option<usize>, Model, &[Score])> =
-            points.iter().filter(|p| p.0 == c).collect();
+        let mine: Vec<usize> = (0..points.len()).filter(|&p| points[p].0 == c).collect();
         let folds: Vec<(Model, Score)> = (0..n)
             .map(|k| {
-                let j = argmin(mine.len(), |j| {
-                    diagnose::rms((0..n).filter(|&i| i != k).map(|i| mine[j].2[i].error))
+                let usable: Vec<usize> = mine
+                    .iter()
+                    .copied()
+                    .filter(|&p| held_out_by[p].is_none_or(|h| h == k))
+                    .collect();
+                let j = argmin(usable.len(), |j| {
+                    diagnose::rms(
+                        (0..n)
+                            .filter(|&i| i != k)
+                            .map(|i| points[usable[j]].2[i].error),
+                    )
                 });
-                (mine[j].1, mine[j].2[k])
+                (points[usable[j]].1, points[usable[j]].2[k])
             })
             .collect();
         let j = argmin(mine.len(), |j| {
-            diagnose::rms(mine[j].2.iter().map(|s| s.error))
+            diagnose::rms(points[mine[j]].2.iter().map(|s| s.error))
         });
         let scores: Vec<Score> = folds.iter().map(|f| f.1).collect();
         candidates.push(Candidate {
@@ -574,7 +717,7 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
             heldout: diagnose::rms(scores.iter().map(|s| s.error)),
             stages: diagnose::stage_rms(&scores),
             folds,
-            fitted: mine[j].1,
+            fitted: points[mine[j]].1,
         });
     }
     Ok(Diagnosis {
@@ -704,13 +847,19 @@ fn finish(
         .iter()
         .map(|f| format!("--measured {}", f.0))
         .collect();
-    let common = format!(
-        "--specimen DIR/specimen.txt --strain-rate {} --output-every {} --precision {} --seed {}",
+    let run_flags = format!(
+        "--strain-rate {} --output-every {} --precision {} --seed {}",
         job.strain_rate,
         job.output_every,
         job.settings().precision.name(),
         job.seed
     );
+    // compare runs one specimen: replica 1's, which the reports show too.
+    let common = format!("--specimen DIR/specimen.txt {run_flags}");
+    let diagnose_flags = match &job.pack_flags {
+        Some(p) => format!("{p} {run_flags}"),
+        None => common.clone(),
+    };
     let tests_flags: String = job.tests.iter().map(|t| format!(" --test {t}")).collect();
     let commands = vec![
         format!(
@@ -718,7 +867,7 @@ fn finish(
             files.join(" ")
         ),
         format!(
-            "dem-cli diagnose {}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --threads {} {common}",
+            "dem-cli diagnose {}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --threads {} {diagnose_flags}",
             files.join(" "),
             job.candidates.join(","),
             job.budget,
@@ -756,11 +905,13 @@ fn finish(
         "commands": commands,
         "commands_note": "DIR is this diagnosis's folder",
         "model_runs": ev.runs(),
+        "replicas": job.specimens.len(),
+        "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
         "method": {
             "baseline": format!("COBYLA from the starting model on {}, every test, budget {}", calibrate::DEFAULT_FIT.join(", "), job.budget),
             "scan": format!("the baseline, and each effect on it at {SCAN:?} x its useful maximum; then each of these with pb_ten and pb_coh scaled by the geometric mean of measured / model peak q"),
             "folds": "leave one test out: each candidate (the baseline and its peak-matched twin; an effect's scanned points) takes its point best on the other tests and is scored with it on the test left out",
-            "error": "per test, the RMS of compare's q error and the volumetric-strain error; over tests, their RMS",
+            "error": "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS",
             "meaningful_reduction": diagnose::MEANINGFUL_REDUCTION,
             "recommended_when": "the top effect's reduction is at least meaningful_reduction and its held-out error is below the baseline's in every fold",
         },
@@ -797,8 +948,12 @@ fn finish(
     }
     println!("{verdict}");
     println!(
-        "best model: {}/model.toml (error {best_error:.4} on all tests); reports in {}/baseline and {}/best",
+        "best model: {}/model.toml (error {best_error:.4} on all tests, {}); reports in {}/baseline and {}/best (on specimen.txt)",
         dir.display(),
+        match job.specimens.len() {
+            1 => "one specimen".to_string(),
+            k => format!("mean of {k} specimens"),
+        },
         dir.display(),
         dir.display()
     );
