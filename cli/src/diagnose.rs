@@ -129,7 +129,11 @@ fn finite((s, r): (Score, Vec<f64>)) -> (Score, Vec<f64>) {
         Score {
             error: 1.0,
             stages: s.stages,
-            peak_ratio: if s.peak_ratio.is_finite() { s.peak_ratio } else { 1.0 },
+            peak_ratio: if s.peak_ratio.is_finite() {
+                s.peak_ratio
+            } else {
+                1.0
+            },
         },
         vec![w; n],
     )
@@ -229,6 +233,31 @@ pub fn gauss_newton_step(
         }
         None => vec![0.0; p],
     }
+}
+
+/// The error over the tests in `fit` that the linearised residuals `r + J du` predict (the
+/// RMS over tests of each test's residual norm).
+pub fn predicted_error(
+    jacobian: &[Vec<Vec<f64>>],
+    r: &[Vec<f64>],
+    fit: &[usize],
+    du: &[f64],
+) -> f64 {
+    let mut total = 0.0;
+    for &i in fit {
+        total += r[i]
+            .iter()
+            .enumerate()
+            .map(|(t, x)| {
+                let y = x
+                    + (0..du.len())
+                        .map(|j| jacobian[j][i][t] * du[j])
+                        .sum::<f64>();
+                y * y
+            })
+            .sum::<f64>();
+    }
+    (total / fit.len().max(1) as f64).sqrt()
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -440,7 +469,14 @@ mod tests {
             .collect();
         let r = vec![r0.clone(), r0, vec![1e9; 3]];
         let du = gauss_newton_step(&jac, &r, &[0, 1], 0.0);
-        assert!((du[0] - 0.3).abs() < 1e-12 && (du[1] + 0.2).abs() < 1e-12, "{du:?}");
+        assert!(
+            (du[0] - 0.3).abs() < 1e-12 && (du[1] + 0.2).abs() < 1e-12,
+            "{du:?}"
+        );
+        // ...where the linearised residuals vanish, and at no step they are r's RMS norm.
+        assert!(predicted_error(&jac, &r, &[0, 1], &du) < 1e-12);
+        let norm0 = r[0].iter().map(|x| x * x).sum::<f64>().sqrt();
+        assert!((predicted_error(&jac, &r, &[0, 1], &[0.0, 0.0]) - norm0).abs() < 1e-12);
         // Damping shortens the step; residuals that do not move give no step.
         let damped = gauss_newton_step(&jac, &r, &[0, 1], 0.5);
         assert!(damped[0].abs() < 0.3 && damped[0] > 0.0, "{damped:?}");
@@ -466,7 +502,10 @@ mod tests {
         for (p, q) in m.iter().zip(&a) {
             assert_eq!(p.axial_strain, q.axial_strain);
             assert!((p.q() - 2e9 * p.axial_strain).abs() < 1e-3, "{p:?}");
-            assert!((p.lateral_strain + 0.3 * p.axial_strain).abs() < 1e-15, "{p:?}");
+            assert!(
+                (p.lateral_strain + 0.3 * p.axial_strain).abs() < 1e-15,
+                "{p:?}"
+            );
         }
         // One curve is its own mean.
         assert_eq!(mean_curve(&[a.clone()]), a);

@@ -77,7 +77,13 @@ fn f(v: &serde_json::Value) -> f64 {
 #[test]
 fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() {
     let dir = scratch("none");
-    let d = diagnose(&fixture("none-pack101.csv"), &dir.join("out"), &[]);
+    // diagnose's default at this resolution: four replica specimens, packed by it.
+    let d = diagnose(
+        &fixture("none-pack101.csv"),
+        &dir.join("out"),
+        &["--replicas", "4"],
+    );
+    assert_eq!(d["replicas"].as_u64(), Some(4));
     let base = f(&d["baseline"]["heldout_error"]);
     let base_folds: Vec<f64> = d["baseline"]["fold_heldout_errors"]
         .as_array()
@@ -100,6 +106,13 @@ fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() 
         assert!((f(&r["reduction"]) - (1.0 - rms / base)).abs() < 1e-12);
         let every = folds.iter().zip(&base_folds).all(|(w, b)| w < b);
         assert_eq!(r["every_fold"].as_bool(), Some(every), "{}", r["effect"]);
+        // The bar: on a campaign the baseline made, no effect claims 20 %.
+        assert!(
+            f(&r["reduction"]) < 0.2,
+            "{}: {}",
+            r["effect"],
+            r["reduction"]
+        );
     }
     let errors: Vec<f64> = ranking.iter().map(|r| f(&r["heldout_error"])).collect();
     assert!(errors.windows(2).all(|w| w[0] <= w[1]), "{errors:?}");
@@ -108,7 +121,13 @@ fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() 
     let model = std::fs::read_to_string(dir.join("out/model.toml")).unwrap();
     let baseline = std::fs::read_to_string(dir.join("out/baseline.toml")).unwrap();
     assert_eq!(model, baseline);
-    for f in ["diagnose.json", "ranking.csv", "specimen.txt", "start.toml"] {
+    for f in [
+        "diagnose.json",
+        "ranking.csv",
+        "specimen.txt",
+        "specimen-4.txt",
+        "start.toml",
+    ] {
         assert!(dir.join("out").join(f).is_file(), "{f}");
     }
     assert!(dir.join("out/best/report.json").is_file());
@@ -150,7 +169,10 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
     let o = bin().args(&both).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("--replicas") && err.contains("1 with --specimen"), "{err}");
+    assert!(
+        err.contains("--replicas") && err.contains("1 with --specimen"),
+        "{err}"
+    );
     refused(
         &["--test", "triaxial-2MPa"],
         &c,
@@ -163,7 +185,14 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
 fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
     let dir = scratch("resume");
     let c = fixture("rolling-pack101.csv");
-    let small = ["--candidates", "rolling", "--budget", "7", "--replicas", "2"];
+    let small = [
+        "--candidates",
+        "rolling",
+        "--budget",
+        "7",
+        "--replicas",
+        "2",
+    ];
     let whole = dir.join("whole");
     let mut two = args(&c, &whole, &small);
     let t = two.iter().position(|a| a == "--threads").unwrap();

@@ -597,11 +597,18 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
     );
     // The Jacobian of the residuals in the base knobs at the calibrated baseline (forward
     // differences in the unit box), shared by every refit below.
-    let u0: Vec<f64> = base_knobs.iter().map(|k| k.unit(k.get(&baseline))).collect();
+    let u0: Vec<f64> = base_knobs
+        .iter()
+        .map(|k| k.unit(k.get(&baseline)))
+        .collect();
     let probes: Vec<(Model, f64)> = (0..base_knobs.len())
         .map(|j| {
             let mut u = u0.clone();
-            let h = if u[j] + JACOBIAN_STEP <= 1.0 { JACOBIAN_STEP } else { -JACOBIAN_STEP };
+            let h = if u[j] + JACOBIAN_STEP <= 1.0 {
+                JACOBIAN_STEP
+            } else {
+                -JACOBIAN_STEP
+            };
             u[j] += h;
             calibrate::model_at(&base_knobs, &baseline, &u).map(|m| (m, h))
         })
@@ -617,10 +624,10 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
         }
     }
     eprintln!(
-        "scanning {} effect(s) at {:?} x their useful maximum on the baseline, then refitting the base knobs with each, once per fold: {} model runs",
+        "scanning {} effect(s) at {:?} x their useful maximum on the baseline, then refitting the base knobs with each candidate, once per fold: {} model runs",
         effects.len(),
         SCAN,
-        (probes.len() + scan.len() * (1 + n)) * n
+        (probes.len() + scan.len() + (1 + effects.len()) * n) * n
     );
     let pairs = |ms: &mut dyn Iterator<Item = Model>| -> Vec<(Model, usize)> {
         ms.flat_map(|m| all.iter().map(move |&i| (m, i))).collect()
@@ -652,18 +659,37 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
     // the baseline recalibrated around it (else the baseline, which has already absorbed
     // part of the effect, counts it twice), and the baseline is judged refitted the same
     // way, so that neither has seen the test it is scored on.
+    // Per candidate and fold, only the refit the linearised residuals predict to fit the
+    // other tests best is run (one model per candidate and fold instead of one per scanned
+    // value: the 10-minute budget at Rmin 1.0 mm).
     let mut refits: Vec<(Option<usize>, Model, usize)> = Vec::new();
-    for (j, (e, m)) in scan.iter().enumerate() {
-        let r = residual_of(&scanned[j * n..(j + 1) * n]);
+    let owners: Vec<Option<usize>> = std::iter::once(None)
+        .chain((0..effects.len()).map(Some))
+        .collect();
+    for c in &owners {
         for k in 0..n {
             let fit: Vec<usize> = (0..n).filter(|&i| i != k).collect();
-            let du = diagnose::gauss_newton_step(&jacobian, &r, &fit, REFIT_DAMPING);
-            let u: Vec<f64> = u0
-                .iter()
-                .zip(&du)
-                .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
-                .collect();
-            refits.push((*e, calibrate::model_at(&base_knobs, m, &u)?, k));
+            let mut best: Option<(f64, Model)> = None;
+            for (j, (e, m)) in scan.iter().enumerate() {
+                if e != c {
+                    continue;
+                }
+                let r = residual_of(&scanned[j * n..(j + 1) * n]);
+                let du = diagnose::gauss_newton_step(&jacobian, &r, &fit, REFIT_DAMPING);
+                let u: Vec<f64> = u0
+                    .iter()
+                    .zip(&du)
+                    .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
+                    .collect();
+                let moved: Vec<f64> = u.iter().zip(&u0).map(|(a, b)| a - b).collect();
+                let predicted = diagnose::predicted_error(&jacobian, &r, &fit, &moved);
+                if best.as_ref().is_none_or(|b| predicted < b.0) {
+                    best = Some((predicted, calibrate::model_at(&base_knobs, m, &u)?));
+                }
+            }
+            if let Some((_, m)) = best {
+                refits.push((*c, m, k));
+            }
         }
     }
     let second = ev.scores_of(&pairs(&mut refits.iter().map(|p| p.1)))?;
@@ -671,7 +697,13 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
     let points: Vec<(Option<usize>, Model, Vec<Score>)> = scan
         .iter()
         .enumerate()
-        .map(|(j, (e, m))| (*e, *m, scanned[j * n..(j + 1) * n].iter().map(|r| r.0).collect()))
+        .map(|(j, (e, m))| {
+            (
+                *e,
+                *m,
+                scanned[j * n..(j + 1) * n].iter().map(|r| r.0).collect(),
+            )
+        })
         .chain(
             refits
                 .iter()
@@ -682,14 +714,11 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
     // The folds: each candidate takes its point best on the other tests (a refit only if it
     // was fitted without the test left out), and is scored with it on the test left out.
     let mut candidates = Vec::new();
-    let models: Vec<Option<usize>> = std::iter::once(None)
-        .chain((0..effects.len()).map(Some))
-        .collect();
     let held_out_by: Vec<Option<usize>> = std::iter::repeat(None)
         .take(scan.len())
         .chain(refits.iter().map(|r| Some(r.2)))
         .collect();
-    for c in models {
+    for c in owners {
         let mine: Vec<usize> = (0..points.len()).filter(|&p| points[p].0 == c).collect();
         let folds: Vec<(Model, Score)> = (0..n)
             .map(|k| {
