@@ -4,18 +4,13 @@
 //! the sides facing the minor stress (Kirsch). Its bad input is in bad_input_table.rs (T rows).
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_dem-cli"))
-}
+mod common;
+use common::bin;
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dem-twhc-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("twhc", name)
 }
 
 fn run_ok(args: &[&str]) {

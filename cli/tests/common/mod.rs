@@ -1,6 +1,9 @@
 //! Helpers the binary-driving test files share: the binary, a fresh scratch folder, and a
 //! check that a run succeeded (its stderr in the failure message).
 
+// Each test file uses the subset it needs.
+#![allow(dead_code)]
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
