@@ -1,14 +1,15 @@
 //! `dem-cli diagnose` through the binary, at coarse resolution (Rmin 2 mm, about 300 disks),
 //! on the committed campaigns of fixtures/hidden-effect (made by its make.py on other packing
-//! seeds, with noise): on the campaign made without any effect no effect is recommended (a
-//! regression guard on that one campaign: docs/diagnosis.md measures how often scatter alone
-//! gives an effect a 20 % held-out reduction at this resolution); the report agrees with its
-//! own numbers; bad input (an unknown effect, a value out of range, a single-test campaign)
-//! is refused with exit code 2 before any folder is made; a diagnosis killed with SIGKILL
-//! resumes to the same bytes.
+//! seeds, with noise): on the campaign made without any effect, with diagnose's default of
+//! four replica specimens, no effect claims a held-out reduction of 20 % (the bar) and
+//! none is recommended; the report agrees with its own numbers; bad input (an unknown effect,
+//! a value out of range, a single-test campaign, replicas out of range or with a specimen
+//! file) is refused with exit code 2 before any folder is made; a diagnosis on two replicas
+//! and two threads, and the same on one thread killed with SIGKILL and resumed, give the same
+//! bytes.
 //!
 //! Which effect ranks first on each hidden-effect campaign is measured, not asserted, in
-//! docs/diagnosis.md: at this resolution it is not yet reliable (see there).
+//! docs/diagnosis.md (the confusion matrix): it is not yet reliable for every effect.
 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -227,7 +228,10 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
         "baseline.toml",
         "specimen-2.txt",
     ] {
-        let a = std::fs::read_to_string(whole.join(f)).unwrap();
+        // The reproduce commands name each run's own thread count; nothing else may differ.
+        let a = std::fs::read_to_string(whole.join(f))
+            .unwrap()
+            .replace("--threads 2", "--threads 1");
         let b = std::fs::read_to_string(cut.join(f)).unwrap();
         assert_eq!(
             a.replace(&whole.display().to_string(), "DIR"),

@@ -938,8 +938,10 @@ fn finish(
         "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
         "method": {
             "baseline": format!("COBYLA from the starting model on {}, every test, budget {}", calibrate::DEFAULT_FIT.join(", "), job.budget),
-            "scan": format!("the baseline, and each effect on it at {SCAN:?} x its useful maximum; then each of these with pb_ten and pb_coh scaled by the geometric mean of measured / model peak q"),
-            "folds": "leave one test out: each candidate (the baseline and its peak-matched twin; an effect's scanned points) takes its point best on the other tests and is scored with it on the test left out",
+            "scan": format!("the baseline, and each effect on it at {SCAN:?} x its useful maximum"),
+            "refit": format!("per candidate and fold, the scanned model whose linearised refit predicts the best fit on the other tests, with {} moved by one Gauss-Newton step (Jacobian by forward differences of {JACOBIAN_STEP} in the unit box at the baseline, damping {REFIT_DAMPING}, at most {REFIT_MAX_STEP} per knob)", calibrate::DEFAULT_FIT.join(", ")),
+            "folds": "leave one test out: each candidate (the baseline, or one effect) takes, among its scanned models and its refit fitted without the test left out, the one best on the other tests, and is scored with it on the test left out",
+            "replicas": "each model run is the mean curve of the test on the replica specimens",
             "error": "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS",
             "meaningful_reduction": diagnose::MEANINGFUL_REDUCTION,
             "recommended_when": "the top effect's reduction is at least meaningful_reduction and its held-out error is below the baseline's in every fold",
