@@ -2,14 +2,15 @@
 //! on the committed campaigns of fixtures/hidden-effect (made by its make.py on other packing
 //! seeds, with noise): on the campaign made without any effect, with diagnose's default of
 //! four replica specimens, no effect claims a held-out reduction of 20 % (the bar) and
-//! none is recommended; the report agrees with its own numbers; bad input (an unknown effect,
+//! none is recommended; on the campaign made with rolling resistance, rolling ranks first and
+//! halves the held-out error; the report agrees with its own numbers; bad input (an unknown effect,
 //! a value out of range, a single-test campaign, replicas out of range or with a specimen
 //! file) is refused with exit code 2 before any folder is made; a diagnosis on two replicas
 //! and two threads, and the same on one thread killed with SIGKILL and resumed, give the same
 //! bytes.
 //!
-//! Which effect ranks first on each hidden-effect campaign is measured, not asserted, in
-//! docs/diagnosis.md (the confusion matrix): it is not yet reliable for every effect.
+//! Which effect ranks first on the other hidden-effect campaigns is measured, not asserted,
+//! in docs/diagnosis.md (the confusion matrix): it is not yet reliable for them.
 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -133,6 +134,34 @@ fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() 
     }
     assert!(dir.join("out/best/report.json").is_file());
     assert!(!dir.join("out/checkpoint.bin").exists());
+}
+
+/// The bar on the one fixture where it holds today (docs/diagnosis.md measures the
+/// others): the campaign made with rolling resistance (truth in truth.toml: 0.3) gets rolling
+/// ranked first, recommended, with the held-out error at most half the baseline's.
+#[test]
+fn on_the_rolling_campaign_rolling_ranks_first_and_halves_the_held_out_error() {
+    let truth = std::fs::read_to_string(fixture("truth.toml")).unwrap();
+    assert!(
+        truth.contains("file = \"rolling-pack101.csv\"\neffect = \"rolling\"\nvalue = 0.3"),
+        "the fixture's truth changed: {truth}"
+    );
+    let dir = scratch("rolling");
+    let d = diagnose(
+        &fixture("rolling-pack101.csv"),
+        &dir.join("out"),
+        &["--replicas", "4"],
+    );
+    let first = &d["ranking"][0];
+    assert_eq!(first["effect"], "rolling", "{}", d["verdict"]);
+    assert!(f(&first["reduction"]) >= 0.5, "{}", first["reduction"]);
+    assert_eq!(d["best"]["effect"], "rolling");
+    // The fitted value is on the scan's ladder next to the truth (0.125, 0.25, 0.5).
+    assert!(
+        (f(&first["value"]) - 0.3).abs() <= 0.1,
+        "{}",
+        first["value"]
+    );
 }
 
 fn refused(extra: &[&str], campaign: &Path, needles: &[&str]) {

@@ -2,7 +2,11 @@
 """Tabulates docs/diagnosis/matrix.sh's diagnoses against the truth file of their campaigns:
 the confusion matrix (true effect against the top-ranked effect, `none` when no effect cuts
 the held-out error by 20 % or more and in every fold, diagnose's rule), top-1 accuracy, and the median held-out reduction of
-the top effect. Prints Markdown.   python3 docs/diagnosis/matrix.py OUT"""
+the top effect. Prints Markdown.   python3 docs/diagnosis/matrix.py OUT [--without E1,E2]
+
+--without drops those effects from every ranking and their campaigns from the rows: exactly
+what `dem-cli diagnose --candidates` without them gives, since each candidate's scan, refits
+and folds depend only on the baseline and itself."""
 import json
 import os
 import statistics
@@ -10,6 +14,9 @@ import sys
 import tomllib
 
 out = sys.argv[1]
+without = []
+if len(sys.argv) > 3 and sys.argv[2] == "--without":
+    without = sys.argv[3].split(",")
 with open(os.path.join(out, "campaigns", "truth.toml"), "rb") as f:
     truth = tomllib.load(f)["campaign"]
 rows, cols = [], []
@@ -20,14 +27,17 @@ for c in truth:
         continue
     with open(res) as f:
         d = json.load(f)
-    first = d["ranking"][0]
+    if c["effect"] in without:
+        continue
+    ranking = [r for r in d["ranking"] if r["effect"] not in without]
+    first = ranking[0]
     base_folds = d["baseline"]["fold_heldout_errors"]
     every = all(w < b for w, b in zip(first["fold_heldout_errors"], base_folds))
     top = first["effect"] if first["reduction"] >= 0.2 and every else "none"
     pairs.append((c["effect"], top, first["effect"], first["reduction"], c["file"],
                   d["baseline"]["heldout_error"], every))
-names = ["none", "softening", "rolling", "dilation", "partial_bonding", "strength_scatter",
-         "rate_strength"]
+names = [n for n in ["none", "softening", "rolling", "dilation", "partial_bonding",
+                     "strength_scatter", "rate_strength"] if n not in without]
 seen_true = [n for n in names if any(p[0] == n for p in pairs)]
 print("| true \\ diagnosed | " + " | ".join(names) + " |")
 print("|---" * (len(names) + 1) + "|")
