@@ -30,8 +30,6 @@ pub struct Score {
     pub error: f64,
     /// The same per stage ([`STAGES`]), `None` where the stage has no points.
     pub stages: [Option<f64>; 5],
-    /// Measured peak q over the model's (1 when the model's is not positive).
-    pub peak_ratio: f64,
 }
 
 /// Scores a model curve against a measured one. The q term is compare's (RMS of the aligned
@@ -57,11 +55,6 @@ pub fn assess(t: &CurveTest, model: &[CurvePoint]) -> (Score, Vec<f64>) {
         .zip(&t.q)
         .map(|(a, q)| (a - q) / q_scale)
         .collect();
-    let peak_ratio = if c.peak.model > 0.0 && c.peak.measured > 0.0 {
-        c.peak.measured / c.peak.model
-    } else {
-        1.0
-    };
     let Some(lat) = &t.lateral else {
         let w = 1.0 / (residual.len().max(1) as f64).sqrt();
         residual.iter_mut().for_each(|r| *r *= w);
@@ -69,7 +62,6 @@ pub fn assess(t: &CurveTest, model: &[CurvePoint]) -> (Score, Vec<f64>) {
             Score {
                 error: c.error,
                 stages: c.stage_errors,
-                peak_ratio,
             },
             residual,
         ));
@@ -107,14 +99,7 @@ pub fn assess(t: &CurveTest, model: &[CurvePoint]) -> (Score, Vec<f64>) {
     let error = ((c.error * c.error + v * v) / 2.0).sqrt();
     let w = 1.0 / (2.0 * n.max(1) as f64).sqrt();
     residual.iter_mut().for_each(|r| *r *= w);
-    finite((
-        Score {
-            error,
-            stages,
-            peak_ratio,
-        },
-        residual,
-    ))
+    finite((Score { error, stages }, residual))
 }
 
 /// A non-finite score (a model run gone wrong) counts as an error of 1, the whole peak, with
@@ -129,11 +114,6 @@ fn finite((s, r): (Score, Vec<f64>)) -> (Score, Vec<f64>) {
         Score {
             error: 1.0,
             stages: s.stages,
-            peak_ratio: if s.peak_ratio.is_finite() {
-                s.peak_ratio
-            } else {
-                1.0
-            },
         },
         vec![w; n],
     )
