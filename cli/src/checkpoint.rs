@@ -29,8 +29,9 @@ use std::path::{Path, PathBuf};
 pub const FILE: &str = "checkpoint.bin";
 /// First bytes of every checkpoint file.
 const MAGIC: &[u8; 8] = b"dem-ckpt";
-/// Layout version: bump whenever a command's checkpointed state changes shape.
-pub const FORMAT: u32 = 2;
+/// Layout version: bump whenever a command's checkpointed state changes shape (3: diagnose
+/// keeps replica specimens and each run's residuals).
+pub const FORMAT: u32 = 3;
 /// Default interval between checkpoints, steps: about a minute and a half of the full default
 /// specimen on 2 cores, and a negligible cost (one file of a few MB) at that interval.
 pub const DEFAULT_EVERY: u64 = 50_000;
