@@ -557,15 +557,11 @@ fn finish(
             })
         })
         .collect();
-    let files: Vec<String> = job
-        .files
-        .iter()
-        .map(|f| format!("--measured {}", f.0))
-        .collect();
+    let files = campaign::measured_flags(&job.files);
     let reproduce = format!(
         "dem-cli compare {} --model DIR/model.toml --specimen DIR/specimen.txt --strain-rate {} \
          --output-every {} --max-strain {} --precision {} --seed {}",
-        files.join(" "),
+        files,
         job.strain_rate,
         job.output_every,
         job.max_strain,

@@ -871,11 +871,7 @@ fn finish(
         }));
     }
     atomic::write(&dir.join("ranking.csv"), csv.as_bytes())?;
-    let files: Vec<String> = job
-        .files
-        .iter()
-        .map(|f| format!("--measured {}", f.0))
-        .collect();
+    let files = campaign::measured_flags(&job.files);
     let run_flags = format!(
         "--strain-rate {} --output-every {} --precision {} --seed {}",
         job.strain_rate,
@@ -893,11 +889,11 @@ fn finish(
     let commands = vec![
         format!(
             "dem-cli compare {}{tests_flags} --model DIR/model.toml {common}",
-            files.join(" ")
+            files
         ),
         format!(
             "dem-cli diagnose {}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --threads {} {diagnose_flags}",
-            files.join(" "),
+            files,
             job.candidates.join(","),
             job.budget,
             job.threads

@@ -208,6 +208,16 @@ pub fn read(path: &Path) -> Result<Vec<Measured>> {
     )
 }
 
+/// The `--measured FILE ...` flags that name fingerprinted files again, for the reproduce
+/// commands a resumable command prints.
+pub fn measured_flags(files: &[(String, u64)]) -> String {
+    files
+        .iter()
+        .map(|f| format!("--measured {}", f.0))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// The measurement files as absolute paths, each with a checksum of its bytes: what a
 /// resumable command keeps so that a resume reads the same campaign, or refuses.
 pub fn fingerprint(files: &[std::path::PathBuf]) -> Result<Vec<(String, u64)>> {
