@@ -14,9 +14,11 @@ pub const THICKNESS: f64 = 1.0;
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(bound = ""))]
-#[repr(C)]
+// Aligned so that the fields the contact kernel reads, which come first (64 bytes in f64, 32 in
+// f32), sit in one cache line: unaligned, most disks' hot part straddled two lines, and the
+// contact pass's load of its second disk was its most expensive instruction.
+#[repr(C, align(64))]
 pub struct Disk<R: Real> {
-    // The fields the contact kernel reads come first: 64 bytes in f64, one cache line.
     /// Centre (high part), m.
     pub pos: V2<R>,
     /// Centre (low part: the rounding error of `pos`), m.

@@ -15,6 +15,11 @@ use crate::storage::{Buffer, CapacityError, Storage};
 
 /// Most walls a world can hold (walls are few: a box, platens, a servo frame).
 pub const MAX_WALLS: usize = 16;
+/// Fewest disks for which [`World::parallel`] takes effect. Below it a pass is a few tens of
+/// microseconds and rayon's fork and join cost more than the second thread gains: measured
+/// with `dem-cli bench --size`, two threads broke even at about 900 disks, and a bonded
+/// triaxial of 1,194 disks ran 12-16 % slower on two threads than on one.
+pub const PARALLEL_MIN_DISKS: usize = 2048;
 /// Most neighbour candidates of one disk within `r_i + r_j + skin`.
 pub const MAX_NEIGHBOURS: usize = 48;
 
@@ -58,12 +63,17 @@ pub struct World<R: Real, L: ContactLaw<R>, S: Storage> {
     disks: S::Particles<Disk<R>>,
     loads: S::Particles<Load<R>>,
     refpos: S::Particles<V2<R>>,
+    /// Start, in `adj`, of each disk's contacts as `j`.
     adj_start: S::Particles<u32>,
+    /// Start, in `contacts`, of each disk's contacts as `i` (one contiguous run: the list is
+    /// sorted by `(i, j)`).
+    own_start: S::Particles<u32>,
     grid: Grid<R, S>,
     contacts: S::Contacts<Contact<R, L::History>>,
     outs: S::Contacts<Interaction<R>>,
     spare: S::Contacts<Contact<R, L::History>>,
-    adj: S::Contacts<[u32; 2]>,
+    /// Contact indices grouped by their `j` disk, ascending within a disk.
+    adj: S::Contacts<u32>,
     wall_contacts: S::Contacts<WallContact<R>>,
     wall_spare: S::Contacts<WallContact<R>>,
     walls: heapless::Vec<Wall<R>, MAX_WALLS>,
@@ -71,7 +81,8 @@ pub struct World<R: Real, L: ContactLaw<R>, S: Storage> {
     steps: u64,
     rebuilds: u64,
     time: f64,
-    /// Use rayon for the contact and integration passes (same bits as serial).
+    /// Use rayon for the contact and integration passes (same bits as serial), in worlds of at
+    /// least [`PARALLEL_MIN_DISKS`] disks.
     #[cfg(feature = "std")]
     pub parallel: bool,
 }
@@ -217,30 +228,100 @@ fn contact_kernel<R: Real, L: ContactLaw<R>>(
     *out = law.interact(&k, &mut c.hist, dt);
 }
 
-/// Gathers disk `i`'s forces in adjacency order and integrates it; returns its squared
+/// Gathers disk `i`'s forces in ascending contact order and integrates it; returns its squared
 /// displacement since the last rebuild.
+///
+/// `theirs` are the indices of the contacts where the disk is `j`; `mine` are the interactions
+/// of the contacts where it is `i`. Every `j`-side contact has a smaller `i`, so it comes
+/// before all of `mine` in the list: summing `theirs` then `mine` is ascending order, the order
+/// that fixes the bits.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn disk_kernel<R: Real>(
     d: &mut Disk<R>,
     load: &mut Load<R>,
     refpos: V2<R>,
-    adj: &[u32],
+    theirs: &[u32],
+    mine: &[Interaction<R>],
     outs: &[Interaction<R>],
     alpha: R,
     dt: R,
 ) -> R {
     let mut f = load.force + d.applied;
     let mut m = load.torque;
-    for &e in adj {
-        let o = &outs[(e >> 1) as usize];
-        // Branch-free: which side of the pair this disk is on is data, not control flow.
-        let side = (e & 1) as usize;
-        f += o.force * [R::ONE, -R::ONE][side];
-        m += [o.torque_i, o.torque_j][side];
+    for &k in theirs {
+        let o = &outs[k as usize];
+        f -= o.force;
+        m += o.torque_j;
+    }
+    // Read in place: the `i` side needs no index, which halves the gather's indirect loads.
+    for o in mine {
+        f += o.force;
+        m += o.torque_i;
     }
     advance(d, f, m, alpha, dt);
     (d.pos - refpos).length_squared()
+}
+
+// Kept out of line so profiles show the stages of a step apart.
+#[inline(never)]
+fn contact_pass<R: Real, L: ContactLaw<R>>(
+    law: &L,
+    disks: &[Disk<R>],
+    contacts: &mut [Contact<R, L::History>],
+    outs: &mut [Interaction<R>],
+    dt: R,
+    parallel: bool,
+) {
+    #[cfg(feature = "std")]
+    if parallel {
+        use rayon::prelude::*;
+        const CHUNK: usize = 1024;
+        contacts
+            .par_chunks_mut(CHUNK)
+            .zip(outs.par_chunks_mut(CHUNK))
+            .for_each(|(cs, os)| {
+                for (c, o) in cs.iter_mut().zip(os.iter_mut()) {
+                    contact_kernel(law, disks, c, o, dt);
+                }
+            });
+        return;
+    }
+    let _ = parallel;
+    for (c, o) in contacts.iter_mut().zip(outs.iter_mut()) {
+        contact_kernel(law, disks, c, o, dt);
+    }
+}
+
+// Kept out of line so profiles show the stages of a step apart.
+#[inline(never)]
+fn wall_pass<R: Real, L: ContactLaw<R>>(
+    law: &L,
+    disks: &[Disk<R>],
+    walls: &mut [Wall<R>],
+    wall_contacts: &mut [WallContact<R>],
+    loads: &mut [Load<R>],
+    dt: R,
+) {
+    for w in walls.iter_mut() {
+        w.force = V2::<R>::ZERO;
+    }
+    for wc in wall_contacts.iter_mut() {
+        let d = &disks[wc.i as usize];
+        let w = &walls[wc.wall as usize];
+        let out = match wall_kinematics(d, w) {
+            Some(k) if k.gap < R::ZERO => law.wall(&w.params, &k, &mut wc.fs, dt),
+            _ => {
+                wc.fs = R::ZERO;
+                zero()
+            }
+        };
+        wc.force = out.force;
+        let l = &mut loads[wc.i as usize];
+        l.force += out.force;
+        l.torque += out.torque_i;
+        walls[wc.wall as usize].force -= out.force;
+    }
 }
 
 impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
@@ -258,6 +339,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             loads: S::particles(max_disks)?,
             refpos: S::particles(max_disks)?,
             adj_start: S::particles(max_disks)?,
+            own_start: S::particles(max_disks)?,
             grid: Grid::new(max_disks)?,
             contacts: S::contacts(max_contacts)?,
             outs: S::contacts(max_contacts)?,
@@ -532,7 +614,8 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let n = self.disks.len();
         let nc = self.contacts.len();
         self.adj_start.resize(n, 0)?;
-        self.adj.resize(nc, [0, 0]).map_err(|e| CapacityError {
+        self.own_start.resize(n, 0)?;
+        self.adj.resize(nc, 0).map_err(|e| CapacityError {
             what: "adjacency",
             ..e
         })?;
@@ -540,7 +623,6 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             *s = 0;
         }
         for c in self.contacts.iter() {
-            self.adj_start[c.i as usize] += 1;
             self.adj_start[c.j as usize] += 1;
         }
         let mut acc = 0;
@@ -548,15 +630,18 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             acc += *s;
             *s = acc;
         }
-        let flat = self.adj.as_flattened_mut();
         // Filling backwards turns ends into starts and keeps each disk's contacts ascending.
         for k in (0..nc).rev() {
-            let c = &self.contacts[k];
-            for (who, side) in [(c.j, 1u32), (c.i, 0u32)] {
-                let s = &mut self.adj_start[who as usize];
-                *s -= 1;
-                flat[*s as usize] = ((k as u32) << 1) | side;
+            let s = &mut self.adj_start[self.contacts[k].j as usize];
+            *s -= 1;
+            self.adj[*s as usize] = k as u32;
+        }
+        let mut p = 0;
+        for (i, s) in self.own_start.iter_mut().enumerate() {
+            while p < nc && (self.contacts[p].i as usize) < i {
+                p += 1;
             }
+            *s = p as u32;
         }
         Ok(())
     }
@@ -604,8 +689,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             self.rebuild()?;
         }
         let dt = self.config.dt;
-        self.contact_pass();
-        self.wall_pass();
+        self.force_passes();
         let max_d2 = self.disk_pass();
         // Only disks touching a wall received a load; clearing just those spares a write per disk.
         for wc in self.wall_contacts.iter() {
@@ -625,52 +709,28 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         Ok(())
     }
 
-    // Kept out of line so profiles show the stages of a step apart.
-    #[inline(never)]
-    fn contact_pass(&mut self) {
-        let (law, disks, dt) = (&self.law, &self.disks[..], self.config.dt);
+    /// The contact pass and the wall pass. They touch disjoint data (contacts and their
+    /// interactions; wall contacts, walls and wall loads), so with rayon the serial wall pass
+    /// runs beside the parallel contact pass instead of after it.
+    fn force_passes(&mut self) {
+        let dt = self.config.dt;
+        let (law, disks) = (&self.law, &self.disks[..]);
+        let (contacts, outs) = (&mut self.contacts[..], &mut self.outs[..]);
+        let (walls, wall_contacts, loads) = (
+            &mut self.walls[..],
+            &mut self.wall_contacts[..],
+            &mut self.loads[..],
+        );
         #[cfg(feature = "std")]
-        if self.parallel {
-            use rayon::prelude::*;
-            const CHUNK: usize = 1024;
-            self.contacts
-                .par_chunks_mut(CHUNK)
-                .zip(self.outs.par_chunks_mut(CHUNK))
-                .for_each(|(cs, os)| {
-                    for (c, o) in cs.iter_mut().zip(os.iter_mut()) {
-                        contact_kernel(law, disks, c, o, dt);
-                    }
-                });
+        if self.parallel && self.disks.len() >= PARALLEL_MIN_DISKS {
+            rayon::join(
+                || contact_pass(law, disks, contacts, outs, dt, true),
+                || wall_pass(law, disks, walls, wall_contacts, loads, dt),
+            );
             return;
         }
-        for (c, o) in self.contacts.iter_mut().zip(self.outs.iter_mut()) {
-            contact_kernel(law, disks, c, o, dt);
-        }
-    }
-
-    // Kept out of line so profiles show the stages of a step apart.
-    #[inline(never)]
-    fn wall_pass(&mut self) {
-        for w in self.walls.iter_mut() {
-            w.force = V2::<R>::ZERO;
-        }
-        let dt = self.config.dt;
-        for wc in self.wall_contacts.iter_mut() {
-            let d = &self.disks[wc.i as usize];
-            let w = &self.walls[wc.wall as usize];
-            let out = match wall_kinematics(d, w) {
-                Some(k) if k.gap < R::ZERO => self.law.wall(&w.params, &k, &mut wc.fs, dt),
-                _ => {
-                    wc.fs = R::ZERO;
-                    zero()
-                }
-            };
-            wc.force = out.force;
-            let l = &mut self.loads[wc.i as usize];
-            l.force += out.force;
-            l.torque += out.torque_i;
-            self.walls[wc.wall as usize].force -= out.force;
-        }
+        contact_pass(law, disks, contacts, outs, dt, false);
+        wall_pass(law, disks, walls, wall_contacts, loads, dt);
     }
 
     // Kept out of line so profiles show the stages of a step apart.
@@ -678,22 +738,22 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
     fn disk_pass(&mut self) -> R {
         let (alpha, dt) = (self.config.damping, self.config.dt);
         let n = self.disks.len();
-        let total = self.adj.len() * 2;
-        let adj_start = &self.adj_start[..];
-        let flat = self.adj.as_flattened();
+        let nc = self.adj.len();
+        let (adj_start, own_start) = (&self.adj_start[..], &self.own_start[..]);
+        let adj = &self.adj[..];
         let outs = &self.outs[..];
         let refpos = &self.refpos[..];
-        let range = move |i: usize| {
-            let s = adj_start[i] as usize;
-            let e = if i + 1 < n {
-                adj_start[i + 1] as usize
+        let end = move |starts: &[u32], i: usize| {
+            if i + 1 < n {
+                starts[i + 1] as usize
             } else {
-                total
-            };
-            &flat[s..e]
+                nc
+            }
         };
+        let theirs = move |i: usize| &adj[adj_start[i] as usize..end(adj_start, i)];
+        let mine = move |i: usize| &outs[own_start[i] as usize..end(own_start, i)];
         #[cfg(feature = "std")]
-        if self.parallel {
+        if self.parallel && n >= PARALLEL_MIN_DISKS {
             use rayon::prelude::*;
             const CHUNK: usize = 512;
             return self
@@ -705,7 +765,16 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
                     let mut m = R::ZERO;
                     for (k, (d, l)) in ds.iter_mut().zip(ls.iter_mut()).enumerate() {
                         let i = ci * CHUNK + k;
-                        m = m.max(disk_kernel(d, l, refpos[i], range(i), outs, alpha, dt));
+                        m = m.max(disk_kernel(
+                            d,
+                            l,
+                            refpos[i],
+                            theirs(i),
+                            mine(i),
+                            outs,
+                            alpha,
+                            dt,
+                        ));
                     }
                     m
                 })
@@ -713,7 +782,16 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         }
         let mut m = R::ZERO;
         for (i, (d, l)) in self.disks.iter_mut().zip(self.loads.iter_mut()).enumerate() {
-            m = m.max(disk_kernel(d, l, refpos[i], range(i), outs, alpha, dt));
+            m = m.max(disk_kernel(
+                d,
+                l,
+                refpos[i],
+                theirs(i),
+                mine(i),
+                outs,
+                alpha,
+                dt,
+            ));
         }
         m
     }

@@ -33,6 +33,9 @@ fn run<R: Real, L: ContactLaw<R>>(law: L, threads: usize, install: bool) -> Vec<
         w.install_bonds(R::of(1e-4), 3).unwrap();
     }
     w.parallel = threads > 1;
+    // Smaller worlds run the serial passes whatever `parallel` says, and the test would compare
+    // the serial path with itself.
+    assert!(w.disks().len() >= dem_core::world::PARALLEL_MIN_DISKS);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -29,13 +29,14 @@ pub const CONTACTS_PER_DISK: usize = 6;
 pub fn world_bytes<R: Real, E: Effect<R>>(n: usize) -> u64 {
     use dem_core::contacts::{Contact, WallContact};
     use std::mem::size_of;
-    // Disk, reference position, wall load (force and torque), adjacency start, 3 grid arrays.
+    // Disk, reference position, wall load (force and torque), the starts of its contacts as
+    // `j` and as `i`, 3 grid arrays.
     let per_disk =
-        size_of::<Disk<R>>() + 2 * size_of::<V2<R>>() + size_of::<R>() + 4 * size_of::<u32>();
+        size_of::<Disk<R>>() + 2 * size_of::<V2<R>>() + size_of::<R>() + 5 * size_of::<u32>();
     // Contacts and their spare list, interactions, adjacency, wall contacts and their spare.
     let per_contact = 2 * size_of::<Contact<R, BondedHistory<R, E::State>>>()
         + size_of::<Interaction<R>>()
-        + 2 * size_of::<u32>()
+        + size_of::<u32>()
         + 2 * size_of::<WallContact<R>>();
     (n as u64) * (per_disk as u64 + (CONTACTS_PER_DISK * per_contact) as u64)
 }
