@@ -169,13 +169,16 @@ fn curves(measured: Vec<Measured>) -> Result<Vec<CurveTest>> {
 /// One cached model run: the model's key, the test, its score and residual vector.
 type Entry = (u64, usize, Score, Vec<f64>);
 
+/// A model run's cache key: the model's fingerprint and the test's index in the campaign.
+type CacheKey = (u64, usize);
+
 /// Runs and scores the model through tests, through the cache.
 struct Evaluator<'a> {
     tests: &'a [CurveTest],
     specs: &'a [Specimen],
     settings: RunSettings,
     pool: &'a rayon::ThreadPool,
-    cache: Mutex<BTreeMap<(u64, usize), (Score, Vec<f64>)>>,
+    cache: Mutex<BTreeMap<CacheKey, (Score, Vec<f64>)>>,
     dir: &'a Path,
     job: &'a Job,
     /// Held while the checkpoint is written (chains finish runs concurrently).
@@ -714,8 +717,7 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
     // The folds: each candidate takes its point best on the other tests (a refit only if it
     // was fitted without the test left out), and is scored with it on the test left out.
     let mut candidates = Vec::new();
-    let held_out_by: Vec<Option<usize>> = std::iter::repeat(None)
-        .take(scan.len())
+    let held_out_by: Vec<Option<usize>> = std::iter::repeat_n(None, scan.len())
         .chain(refits.iter().map(|r| Some(r.2)))
         .collect();
     for c in owners {
