@@ -752,6 +752,9 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         };
         let theirs = move |i: usize| &adj[adj_start[i] as usize..end(adj_start, i)];
         let mine = move |i: usize| &outs[own_start[i] as usize..end(own_start, i)];
+        let one = move |i: usize, d: &mut Disk<R>, l: &mut Load<R>| {
+            disk_kernel(d, l, refpos[i], theirs(i), mine(i), outs, alpha, dt)
+        };
         #[cfg(feature = "std")]
         if self.parallel && n >= PARALLEL_MIN_DISKS {
             use rayon::prelude::*;
@@ -765,16 +768,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
                     let mut m = R::ZERO;
                     for (k, (d, l)) in ds.iter_mut().zip(ls.iter_mut()).enumerate() {
                         let i = ci * CHUNK + k;
-                        m = m.max(disk_kernel(
-                            d,
-                            l,
-                            refpos[i],
-                            theirs(i),
-                            mine(i),
-                            outs,
-                            alpha,
-                            dt,
-                        ));
+                        m = m.max(one(i, d, l));
                     }
                     m
                 })
@@ -782,16 +776,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         }
         let mut m = R::ZERO;
         for (i, (d, l)) in self.disks.iter_mut().zip(self.loads.iter_mut()).enumerate() {
-            m = m.max(disk_kernel(
-                d,
-                l,
-                refpos[i],
-                theirs(i),
-                mine(i),
-                outs,
-                alpha,
-                dt,
-            ));
+            m = m.max(one(i, d, l));
         }
         m
     }
