@@ -22,7 +22,8 @@ use std::time::Instant;
 
 /// Default axial strain rate, 1/s: quasi-static at the default resolution, since halving it
 /// to 0.0625/s changed the UCS by -0.5 % (docs/triaxial.md; 0.25 -> 0.125 had changed it by
-/// -2.7 %).
+/// -2.7 % before calibration). In the calibrated 2 MPa triaxial, 0.25 -> 0.125 changes the
+/// peak by -1.2 %, which is what a user trading accuracy for a 2x faster run gives up.
 pub const DEFAULT_STRAIN_RATE: f64 = 0.125;
 /// Default largest axial strain.
 pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
