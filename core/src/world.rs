@@ -709,10 +709,19 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         Ok(())
     }
 
+    /// Whether this step's passes go to rayon: asked for, and the world is big enough to gain.
+    #[cfg(feature = "std")]
+    #[inline]
+    fn use_rayon(&self) -> bool {
+        self.parallel && self.disks.len() >= PARALLEL_MIN_DISKS
+    }
+
     /// The contact pass and the wall pass. They touch disjoint data (contacts and their
     /// interactions; wall contacts, walls and wall loads), so with rayon the serial wall pass
     /// runs beside the parallel contact pass instead of after it.
     fn force_passes(&mut self) {
+        #[cfg(feature = "std")]
+        let par = self.use_rayon();
         let dt = self.config.dt;
         let (law, disks) = (&self.law, &self.disks[..]);
         let (contacts, outs) = (&mut self.contacts[..], &mut self.outs[..]);
@@ -722,7 +731,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             &mut self.loads[..],
         );
         #[cfg(feature = "std")]
-        if self.parallel && self.disks.len() >= PARALLEL_MIN_DISKS {
+        if par {
             rayon::join(
                 || contact_pass(law, disks, contacts, outs, dt, true),
                 || wall_pass(law, disks, walls, wall_contacts, loads, dt),
@@ -756,7 +765,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             disk_kernel(d, l, refpos[i], theirs(i), mine(i), outs, alpha, dt)
         };
         #[cfg(feature = "std")]
-        if self.parallel && n >= PARALLEL_MIN_DISKS {
+        if self.use_rayon() {
             use rayon::prelude::*;
             const CHUNK: usize = 512;
             return self
