@@ -1,14 +1,13 @@
 //! Bad input: a one-line error naming the field and the accepted range, exit code 2, and no
 //! output folder left behind.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dem-bad-input-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("bad-input", name)
 }
 
 /// Runs dem-cli in `dir`; returns (exit code, stderr).

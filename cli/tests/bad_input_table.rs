@@ -5,6 +5,8 @@
 //! reliability.rs; the first rows of each kind in bad_input.rs. Test names start with the
 //! row's id.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -12,10 +14,7 @@ use std::process::Command;
 fn scratch(name: &str) -> PathBuf {
     static NEXT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let d = std::env::temp_dir().join(format!("dem-bad-table-{}-{name}-{k}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("bad-table", &format!("{name}-{k}"))
 }
 
 /// Runs dem-cli in `dir` with `args` and `--out result` where it applies; checks exit code 2,

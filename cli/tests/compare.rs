@@ -2,6 +2,8 @@
 //! parameter changed landing their largest error in the stage that parameter governs, the
 //! scalar form, and the bad-input cases (exit 2, file:line:column, no output folder).
 
+mod common;
+
 use dem_cli::args::Precision;
 use dem_cli::compare::campaign::{self, Measured};
 use dem_cli::compare::{compare_curve, model_max_strain, run_test, RunSettings, STAGES};
@@ -46,10 +48,7 @@ fn settings() -> RunSettings {
 }
 
 fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dem-compare-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::scratch("compare", name)
 }
 
 /// Runs dem-cli in `dir`; returns (exit code, stdout, stderr).

@@ -12,9 +12,12 @@ pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_dem-cli"))
 }
 
-/// A fresh, empty folder `dem-{suite}-{pid}-{name}` in the temporary directory.
+/// A fresh, empty folder `{suite}-{name}` under cargo's scratch folder for integration tests
+/// (`target/tmp`), not the machine's temporary directory: a run replaces the previous run's
+/// folder of the same name, so runs do not pile up folders in /tmp, and a failed test's
+/// files stay for inspection until the next run.
 pub fn scratch(suite: &str, name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dem-{suite}-{}-{name}", std::process::id()));
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("{suite}-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
