@@ -593,6 +593,12 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
         job.budget
     );
     let start_error = diagnose::rms(ev.scores(&job.start, &all)?.iter().map(|s| s.error));
+    // Before the calibration, so that a known model's error on the campaign (the truth
+    // check of docs/diagnosis.md, docs/diagnosis/truth.sh) can be read without the rest.
+    eprintln!(
+        "start model: error {start_error:.4} on {n} tests ({} replica specimen(s))",
+        ev.specs.len()
+    );
     let (baseline, baseline_error) = ev.fit(&base_knobs, &job.start, &all, job.budget, RHO_BASE)?;
     eprintln!(
         "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",

@@ -1,0 +1,34 @@
+#!/bin/sh
+# The truth check of docs/diagnosis.md: the error of the model that made each hidden-effect
+# campaign (the preset with the true effect at its true value, from truth.toml), run the way
+# diagnose runs every model (its replica specimens, seeds 1 to 4), against the campaign. No
+# fit can be trusted to beat this by much: what is left is the scatter between the campaign's
+# packings and diagnose's. Each diagnosis is started from the true model and stopped once it
+# has printed that model's error (the first K x 3 runs, about 15 s each).
+#   sh docs/diagnosis/truth.sh DIR      (DIR/campaigns/*.csv and truth.toml, as matrix.sh makes)
+# DIAGNOSE_FLAGS adds flags to every run (the same as the diagnoses being checked).
+set -eu
+root=$(cd "$(dirname "$0")/../.." && pwd)
+dir=$1
+bin="$root/target/release/dem-cli"
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+python3 - "$dir/campaigns/truth.toml" <<'EOF' > "$work/list"
+import sys, tomllib
+for c in tomllib.load(open(sys.argv[1], "rb"))["campaign"]:
+    print(c["file"], c["effect"], c["value"])
+EOF
+while read -r file effect value; do
+    [ -f "$dir/campaigns/$file" ] || continue
+    flag=""
+    [ "$effect" = none ] || flag="--effect $effect=$value"
+    log="$work/$file.log"
+    # shellcheck disable=SC2086
+    "$bin" diagnose --measured "$dir/campaigns/$file" $flag ${DIAGNOSE_FLAGS:-} --rmin 2.0 --strain-rate 0.5 \
+        --threads 2 --out "$work/$file.out" 2> "$log" &
+    pid=$!
+    while kill -0 "$pid" 2> /dev/null && ! grep -q "^start model" "$log"; do sleep 1; done
+    kill "$pid" 2> /dev/null || true
+    wait "$pid" 2> /dev/null || true
+    echo "$file $effect=$value $(grep '^start model' "$log" || echo 'no error printed')"
+done < "$work/list"
