@@ -488,7 +488,7 @@ mod tests {
             );
         }
         // One curve is its own mean.
-        assert_eq!(mean_curve(&[a.clone()]), a);
+        assert_eq!(mean_curve(std::slice::from_ref(&a)), a);
     }
 
     #[test]
