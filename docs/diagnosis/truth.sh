@@ -4,13 +4,14 @@
 # diagnose runs every model (its replica specimens, seeds 1 to 4), against the campaign. No
 # fit can be trusted to beat this by much: what is left is the scatter between the campaign's
 # packings and diagnose's. Each diagnosis is started from the true model and stopped once it
-# has printed that model's error (the first K x 3 runs, about 15 s each).
+# has printed that model's error (its first 3 model runs: a few seconds per campaign).
 #   sh docs/diagnosis/truth.sh DIR      (DIR/campaigns/*.csv and truth.toml, as matrix.sh makes)
 # DIAGNOSE_FLAGS adds flags to every run (the same as the diagnoses being checked).
 set -eu
 root=$(cd "$(dirname "$0")/../.." && pwd)
 dir=$1
 bin="$root/target/release/dem-cli"
+cargo build --release -p dem-cli --manifest-path "$root/Cargo.toml"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 python3 - "$dir/campaigns/truth.toml" <<'EOF' > "$work/list"
