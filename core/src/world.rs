@@ -277,9 +277,14 @@ fn contact_pass<R: Real, L: ContactLaw<R>>(
     if parallel {
         use rayon::prelude::*;
         const CHUNK: usize = 1024;
+        // One chunk per rayon task. Left to itself rayon splits a pass into a few large pieces
+        // and cannot split the piece a thread is running, so the thread that finishes first
+        // idled for up to a piece's length at the end of every pass: on the peer benchmark two
+        // threads gave 1.58x one instead of 1.87x (benches/README.md).
         contacts
             .par_chunks_mut(CHUNK)
             .zip(outs.par_chunks_mut(CHUNK))
+            .with_max_len(1)
             .for_each(|(cs, os)| {
                 for (c, o) in cs.iter_mut().zip(os.iter_mut()) {
                     contact_kernel(law, disks, c, o, dt);
@@ -768,10 +773,12 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         if self.use_rayon() {
             use rayon::prelude::*;
             const CHUNK: usize = 512;
+            // One chunk per task, for the reason given in `contact_pass`.
             return self
                 .disks
                 .par_chunks_mut(CHUNK)
                 .zip(self.loads.par_chunks_mut(CHUNK))
+                .with_max_len(1)
                 .enumerate()
                 .map(|(ci, (ds, ls))| {
                     let mut m = R::ZERO;
