@@ -6,7 +6,9 @@
 # packings and diagnose's. Each diagnosis is started from the true model and stopped once it
 # has printed that model's error (its first 3 model runs: a few seconds per campaign).
 #   sh docs/diagnosis/truth.sh DIR      (DIR/campaigns/*.csv and truth.toml, as matrix.sh makes)
-# DIAGNOSE_FLAGS adds flags to every run (the same as the diagnoses being checked).
+# DIAGNOSE_FLAGS adds flags to every run (the same as the diagnoses being checked); RMIN sets
+# the resolution, mm (default 2.0, the campaigns' own; pass --replicas 4 in DIAGNOSE_FLAGS
+# for finer ones, where diagnose's default is fewer replicas).
 set -eu
 root=$(cd "$(dirname "$0")/../.." && pwd)
 dir=$1
@@ -25,7 +27,7 @@ while read -r file effect value; do
     [ "$effect" = none ] || flag="--effect $effect=$value"
     log="$work/$file.log"
     # shellcheck disable=SC2086
-    "$bin" diagnose --measured "$dir/campaigns/$file" $flag ${DIAGNOSE_FLAGS:-} --rmin 2.0 --strain-rate 0.5 \
+    "$bin" diagnose --measured "$dir/campaigns/$file" $flag ${DIAGNOSE_FLAGS:-} --rmin "${RMIN:-2.0}" --strain-rate 0.5 \
         --threads 2 --out "$work/$file.out" 2> "$log" &
     pid=$!
     while kill -0 "$pid" 2> /dev/null && ! grep -q "^start model" "$log"; do sleep 1; done
