@@ -18,7 +18,9 @@ pub const MAX_WALLS: usize = 16;
 /// Fewest disks for which [`World::parallel`] takes effect. Below it a pass is a few tens of
 /// microseconds and rayon's fork and join cost more than the second thread gains: measured
 /// with `dem-cli bench --size`, two threads broke even at about 900 disks, and a bonded
-/// triaxial of 1,194 disks ran 12-16 % slower on two threads than on one.
+/// triaxial of 1,194 disks ran 12-16 % slower on two threads than on one. Measured again with
+/// one chunk per task (the threshold lowered to 256 for the test): 4.7-4.8 s on two threads
+/// against 3.6-3.9 s on one, so the threshold stays.
 pub const PARALLEL_MIN_DISKS: usize = 2048;
 /// Most neighbour candidates of one disk within `r_i + r_j + skin`.
 pub const MAX_NEIGHBOURS: usize = 48;
