@@ -6,12 +6,8 @@
 #   sh docs/diagnosis/baseline.sh DIR      (DIR/campaigns/*.csv, as make.py writes them)
 # DIAGNOSE_FLAGS and RMIN as in truth.sh.
 set -eu
-root=$(cd "$(dirname "$0")/../.." && pwd)
 dir=$1
-bin="$root/target/release/dem-cli"
-cargo build --release -p dem-cli --manifest-path "$root/Cargo.toml"
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+. "$(dirname "$0")/setup.sh"
 export bin work DIAGNOSE_FLAGS="${DIAGNOSE_FLAGS:-}" RMIN="${RMIN:-2.0}"
 ls "$dir"/campaigns/*.csv | xargs -P 2 -I{} sh -c '
     name=$(basename "{}" .csv)

@@ -10,12 +10,8 @@
 # the resolution, mm (default 2.0, the campaigns' own; pass --replicas 4 in DIAGNOSE_FLAGS
 # for finer ones, where diagnose's default is fewer replicas).
 set -eu
-root=$(cd "$(dirname "$0")/../.." && pwd)
 dir=$1
-bin="$root/target/release/dem-cli"
-cargo build --release -p dem-cli --manifest-path "$root/Cargo.toml"
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+. "$(dirname "$0")/setup.sh"
 python3 - "$dir/campaigns/truth.toml" <<'EOF' > "$work/list"
 import sys, tomllib
 for c in tomllib.load(open(sys.argv[1], "rb"))["campaign"]:
