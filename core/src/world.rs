@@ -282,7 +282,7 @@ fn contact_pass<R: Real, L: ContactLaw<R>>(
         // One chunk per rayon task. Left to itself rayon splits a pass into a few large pieces
         // and cannot split the piece a thread is running, so the thread that finishes first
         // idled for up to a piece's length at the end of every pass: on the peer benchmark two
-        // threads gave a median 1.58x one instead of 1.78x (benches/README.md).
+        // threads gave a median 1.62x one instead of 1.755x (benches/README.md).
         contacts
             .par_chunks_mut(CHUNK)
             .zip(outs.par_chunks_mut(CHUNK))
