@@ -8,15 +8,20 @@
 set -eu
 dir=$1
 . "$(dirname "$0")/setup.sh"
-export bin work DIAGNOSE_FLAGS="${DIAGNOSE_FLAGS:-}" RMIN="${RMIN:-2.0}"
-ls "$dir"/campaigns/*.csv | xargs -P 2 -I{} sh -c '
-    name=$(basename "{}" .csv)
-    log="$work/$name.log"
-    : > "$log"
-    "$bin" diagnose --measured "{}" $DIAGNOSE_FLAGS --rmin "$RMIN" --strain-rate 0.5 \
-        --threads 1 --out "$work/$name.out" 2>> "$log" &
-    pid=$!
-    while kill -0 "$pid" 2> /dev/null && ! grep -q "^baseline calibrated" "$log"; do sleep 1; done
-    kill "$pid" 2> /dev/null || true
-    wait "$pid" 2> /dev/null || true
-    echo "$name $(grep "^baseline calibrated" "$log" || echo "no baseline printed")"'
+# Two campaigns at a time, each in a background subshell (run_until is a function of this
+# shell, so not xargs).
+n=0
+for f in "$dir"/campaigns/*.csv; do
+    (
+        name=$(basename "$f" .csv)
+        log="$work/$name.log"
+        # shellcheck disable=SC2086
+        run_until "^baseline calibrated" "$log" "$bin" diagnose --measured "$f" \
+            ${DIAGNOSE_FLAGS:-} --rmin "${RMIN:-2.0}" --strain-rate 0.5 --threads 1 \
+            --out "$work/$name.out"
+        echo "$name $(grep "^baseline calibrated" "$log" || echo "no baseline printed")"
+    ) &
+    n=$((n + 1))
+    [ $((n % 2)) -ne 0 ] || wait
+done
+wait

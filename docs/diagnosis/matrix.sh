@@ -6,10 +6,8 @@
 # DIAGNOSE_FLAGS adds flags to every diagnosis (for example --candidates ...).
 #   sh docs/diagnosis/matrix.sh [OUT]        (default OUT: /tmp/dem-diagnosis-matrix)
 set -eu
-root=$(cd "$(dirname "$0")/../.." && pwd)
 out=${1:-/tmp/dem-diagnosis-matrix}
-bin="$root/target/release/dem-cli"
-cargo build --release -p dem-cli --manifest-path "$root/Cargo.toml"
+. "$(dirname "$0")/setup.sh"
 mkdir -p "$out/results" "$out/runs"
 # Set S averages packings S to S+3, so sets 10 apart share none.
 [ -f "$out/campaigns/truth.toml" ] ||

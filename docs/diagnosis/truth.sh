@@ -23,11 +23,8 @@ while read -r file effect value; do
     [ "$effect" = none ] || flag="--effect $effect=$value"
     log="$work/$file.log"
     # shellcheck disable=SC2086
-    "$bin" diagnose --measured "$dir/campaigns/$file" $flag ${DIAGNOSE_FLAGS:-} --rmin "${RMIN:-2.0}" --strain-rate 0.5 \
-        --threads 2 --out "$work/$file.out" 2> "$log" &
-    pid=$!
-    while kill -0 "$pid" 2> /dev/null && ! grep -q "^start model" "$log"; do sleep 1; done
-    kill "$pid" 2> /dev/null || true
-    wait "$pid" 2> /dev/null || true
+    run_until "^start model" "$log" "$bin" diagnose --measured "$dir/campaigns/$file" $flag \
+        ${DIAGNOSE_FLAGS:-} --rmin "${RMIN:-2.0}" --strain-rate 0.5 --threads 2 \
+        --out "$work/$file.out"
     echo "$file $effect=$value $(grep '^start model' "$log" || echo 'no error printed')"
 done < "$work/list"
