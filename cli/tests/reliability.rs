@@ -717,9 +717,17 @@ fn a_sweep_value_that_goes_unstable_keeps_the_others_and_exits_3() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");
     let line = err.lines().find(|l| l.starts_with("error")).unwrap();
-    for m in ["emod=0.5", "unstable at step", "escaped"] {
+    // The cause named is the soft walls, not the time step: a disk escaping through a wall
+    // is what a wall stiffness (2 t emod) far too low for the stress does without diverging.
+    for m in ["emod=0.5", "unstable at step", "escaped", "walls too soft", "raise emod"] {
         assert!(line.contains(m), "{line:?} should mention {m:?}");
     }
+    assert!(!line.contains("time step ("), "{line:?} blames the time step");
+    // The unstable value recorded no curve point, so it has no property to report: empty
+    // cells, not zeros that read as a measured peak of 0 MPa.
+    let table = std::fs::read_to_string(mixed.join("sweep.csv")).unwrap();
+    let row = table.lines().find(|l| l.starts_with("0.5,")).unwrap();
+    assert_eq!(row, "0.5,,,,,,unstable", "{table}");
     for f in ["sweep.json", "sweep.csv", "curves.csv"] {
         assert_no_nan(&mixed.join(f));
     }

@@ -180,6 +180,25 @@ pub const CHECK_EVERY: u64 = 256;
 /// the first-order bookkeeping of the work.
 pub const ENERGY_BLOWUP: f64 = 2.0;
 
+/// What a stability check saw, sorted by the cause it points to.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Symptom {
+    /// A disk passed through a wall: the walls are too soft for the stress on them (or the
+    /// integration diverged, which a too-large time step also shows as non-finite values).
+    Escape(String),
+    /// Non-finite values, energy from nowhere, or a time step beyond the stability limit.
+    Divergence(String),
+}
+
+impl Symptom {
+    /// What was seen, in words.
+    pub fn what(&self) -> &str {
+        match self {
+            Symptom::Escape(w) | Symptom::Divergence(w) => w,
+        }
+    }
+}
+
 /// The stability check every lab driver runs: finite state, every disk in front of every
 /// wall (a disk behind one has passed through it; `wall_names` names them), no more energy
 /// held than `energy0 + work` put in (J), and a time step `dt` (s) within the stability limit
@@ -190,31 +209,33 @@ pub fn instability<R: Real, E: Effect<R>>(
     energy0: f64,
     work: f64,
     wall_names: &[&str],
-) -> Option<String> {
+) -> Option<Symptom> {
     for (i, d) in w.disks().iter().enumerate() {
         let (x, y) = d.position_f64();
         let v = (d.vel.x().f64(), d.vel.y().f64());
         if !(x.is_finite() && y.is_finite() && v.0.is_finite() && v.1.is_finite()) {
-            return Some(format!("disk {i} has a non-finite position or velocity"));
+            return Some(Symptom::Divergence(format!(
+                "disk {i} has a non-finite position or velocity"
+            )));
         }
         for (k, wall) in w.walls().iter().enumerate() {
             let (_, side) = wall.offset(d.pos, d.pos_lo);
             if side.f64() < -d.radius.f64() {
                 let name = wall_names.get(k).copied().unwrap_or("wall");
-                return Some(format!(
+                return Some(Symptom::Escape(format!(
                     "disk {i} escaped the specimen: it passed through the {name}"
-                ));
+                )));
             }
         }
     }
     let e = measure::energy(w);
     let budget = energy0 + work.max(0.0);
     if !e.total().is_finite() || e.total() > ENERGY_BLOWUP * budget + 1e-9 {
-        return Some(format!(
+        return Some(Symptom::Divergence(format!(
             "energy blow-up: the assembly holds {:.3e} J ({:.3e} J kinetic) but only {budget:.3e} J was put in",
             e.total(),
             e.kinetic
-        ));
+        )));
     }
     // Central differences are stable for dt < 2 sqrt(m/k) on the stiffest disk: beyond it
     // a run can also vibrate without overflowing, breaking bonds that a quasi-static test
@@ -222,9 +243,9 @@ pub fn instability<R: Real, E: Effect<R>>(
     if let Ok(Some(crit)) = w.critical_dt() {
         let limit = 2.0 * crit.f64();
         if dt > limit {
-            return Some(format!(
+            return Some(Symptom::Divergence(format!(
                 "the time step exceeds the stability limit 2 sqrt(m/k) = {limit:.3e} s of the stiffest disk's current contacts"
-            ));
+            )));
         }
     }
     None
@@ -236,13 +257,14 @@ pub fn instability<R: Real, E: Effect<R>>(
 pub fn unstable_message(
     step: u64,
     phase: &str,
-    what: &str,
+    seen: &Symptom,
     dt: f64,
     dt_safety: f64,
     rate_flag: &str,
     ends: &str,
 ) -> String {
     let s = dt_safety;
+    let what = seen.what();
     let (cause, fix) = if s > 1.0 {
         (
             format!(
@@ -252,6 +274,14 @@ pub fn unstable_message(
                 "run with --dt-safety {} (the default) or lower",
                 dem_core::integrate::DEFAULT_SAFETY
             ),
+        )
+    } else if let Symptom::Escape(_) = seen {
+        // A wall contact's stiffness is 2 t emod (PFC's ball-wall kn = A emod / r with A = 2 r t),
+        // so a disk under stress sigma presses into the wall by about r sigma / emod and slips
+        // through once that nears its radius, with no divergence at all.
+        (
+            "walls too soft for the stress they carry: a disk presses into a wall by about its radius x stress / emod and passes through once that nears the radius (emod far below the calibrated presets' 1000 MPa, or a confining stress or pressure near emod), or a loading rate far too high".to_string(),
+            format!("raise emod (--set/--model), lower the confining stress or pressure, or lower {rate_flag}"),
         )
     } else {
         (

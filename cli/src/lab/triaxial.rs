@@ -669,7 +669,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         self.step_world()?;
         let (s1, s3, _, _) = stresses(&self.w);
         if !(s1.is_finite() && s3.is_finite()) {
-            return Err(self.unstable("a non-finite wall stress during consolidation".into()));
+            return Err(self.unstable(super::Symptom::Divergence("a non-finite wall stress during consolidation".into())));
         }
         let ok = (s1 - iso).abs() <= 0.01 * iso && (s3 - iso).abs() <= 0.01 * iso;
         let settled = if ok { settled + 1 } else { 0 };
@@ -776,7 +776,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         };
         let ev = 1.0 - (1.0 - ea) * (1.0 - el);
         if !(s1.is_finite() && s3.is_finite() && ea.is_finite() && el.is_finite()) {
-            return Err(self.unstable("a non-finite stress or strain".into()));
+            return Err(self.unstable(super::Symptom::Divergence("a non-finite stress or strain".into())));
         }
         // No point enters the curve unless the state it comes from passes the check.
         self.check()?;
@@ -832,14 +832,14 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
     }
 
     /// What is wrong with the state now, if anything (see [`Test::check`]).
-    fn instability(&mut self) -> Option<String> {
+    fn instability(&mut self) -> Option<super::Symptom> {
         let names = ["bottom platen", "right wall", "top platen", "left wall"];
         super::instability(&mut self.w, self.dt, self.st.energy0, self.st.work, &names)
     }
 
     /// Marks the run unstable and builds the error: the step, what was seen, the likely cause
     /// and the fix, and where the valid outputs end.
-    fn unstable(&mut self, what: String) -> CliError {
+    fn unstable(&mut self, what: super::Symptom) -> CliError {
         let step = self.w.steps();
         let phase = match self.st.phase {
             Phase::Consolidating { .. } => "consolidation",

@@ -1039,7 +1039,7 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
         let p = self.pressure();
         let pt = self.st.observer.record(&self.w, p);
         if !(pt.convergence.is_finite() && pt.directions.iter().all(|v| v.is_finite())) {
-            return Err(self.unstable("a non-finite convergence".into()));
+            return Err(self.unstable(super::Symptom::Divergence("a non-finite convergence".into())));
         }
         point(p, pt.convergence);
         if self.st.failure.is_none() {
@@ -1089,7 +1089,7 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
         }
     }
 
-    fn unstable(&mut self, what: String) -> CliError {
+    fn unstable(&mut self, what: super::Symptom) -> CliError {
         let ends = match self.st.observer.curve().last() {
             Some(p) => format!(
                 "The outputs keep the {} curve points up to {:.3} MPa; the last passed check was at step {}",
