@@ -74,16 +74,23 @@ pub struct SweepArgs {
 pub struct SweepRow {
     /// The parameter's value.
     pub value: f64,
-    /// Peak deviatoric stress, MPa.
-    pub peak_deviatoric_mpa: f64,
-    /// Axial strain at peak.
-    pub axial_strain_at_peak: f64,
-    /// Secant Young's modulus at 50 % of peak, MPa.
-    pub youngs_modulus_mpa: f64,
-    /// Poisson's ratio at the same point.
-    pub poisson_ratio: f64,
-    /// Residual deviatoric stress, MPa.
-    pub residual_deviatoric_mpa: f64,
+    /// Peak deviatoric stress, MPa (None, left out of the JSON and empty in CSV, when the value
+    /// recorded no curve point: it went unstable before loading).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_deviatoric_mpa: Option<f64>,
+    /// Axial strain at peak (None as above).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub axial_strain_at_peak: Option<f64>,
+    /// Secant Young's modulus at 50 % of peak, MPa (None also when the curve never reached
+    /// half its peak after its first point, so no secant exists).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub youngs_modulus_mpa: Option<f64>,
+    /// Poisson's ratio at the same point (None with the modulus).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poisson_ratio: Option<f64>,
+    /// Residual deviatoric stress, MPa (None as the peak).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual_deviatoric_mpa: Option<f64>,
     /// Why the run stopped.
     pub stop_reason: String,
 }
@@ -434,15 +441,30 @@ fn save<R: Real>(dir: &Path, k: usize, t: &Test<R>) -> Result<()> {
 
 fn row(value: f64, f: &Finished) -> SweepRow {
     let s = summarise(&f.curve);
+    // summarise reports 0 for what it could not measure; a row must not show that as data.
+    let any = (!f.curve.is_empty()).then_some(());
+    let secant = any.filter(|_| s.youngs_modulus > 0.0);
     SweepRow {
         value,
-        peak_deviatoric_mpa: s.peak_q / 1e6,
-        axial_strain_at_peak: s.strain_at_peak,
-        youngs_modulus_mpa: s.youngs_modulus / 1e6,
-        poisson_ratio: s.poisson_ratio,
-        residual_deviatoric_mpa: s.residual_q / 1e6,
+        peak_deviatoric_mpa: any.map(|_| s.peak_q / 1e6),
+        axial_strain_at_peak: any.map(|_| s.strain_at_peak),
+        youngs_modulus_mpa: secant.map(|_| s.youngs_modulus / 1e6),
+        poisson_ratio: secant.map(|_| s.poisson_ratio),
+        residual_deviatoric_mpa: any.map(|_| s.residual_q / 1e6),
         stop_reason: f.stop_reason.clone(),
     }
+}
+
+/// A CSV cell: the number, or empty where nothing was measured.
+fn cell(x: Option<f64>) -> String {
+    x.map_or(String::new(), |v| v.to_string())
+}
+
+/// A cell of the printed table, `-` where nothing was measured.
+fn shown(x: Option<f64>, width: usize, decimals: usize) -> String {
+    x.map_or(format!("{:>width$}", "-"), |v| {
+        format!("{v:>width$.decimals$}")
+    })
 }
 
 /// The table, the curves as a campaign (so any value can be compared with `compare`), and the
@@ -485,11 +507,11 @@ fn write_outputs(
             table,
             "{},{},{},{},{},{},{}",
             r.value,
-            r.peak_deviatoric_mpa,
-            r.axial_strain_at_peak,
-            r.youngs_modulus_mpa,
-            r.poisson_ratio,
-            r.residual_deviatoric_mpa,
+            cell(r.peak_deviatoric_mpa),
+            cell(r.axial_strain_at_peak),
+            cell(r.youngs_modulus_mpa),
+            cell(r.poisson_ratio),
+            cell(r.residual_deviatoric_mpa),
             r.stop_reason
         );
     }
@@ -523,13 +545,13 @@ fn print_table(dir: &Path, job: &Job, report: &SweepReport) -> Result<()> {
     );
     for r in &report.rows {
         println!(
-            "{:>12} {:>12.3} {:>14.5} {:>10.0} {:>8.3} {:>14.3}",
+            "{:>12} {} {} {} {} {}",
             r.value,
-            r.peak_deviatoric_mpa,
-            r.axial_strain_at_peak,
-            r.youngs_modulus_mpa,
-            r.poisson_ratio,
-            r.residual_deviatoric_mpa
+            shown(r.peak_deviatoric_mpa, 12, 3),
+            shown(r.axial_strain_at_peak, 14, 5),
+            shown(r.youngs_modulus_mpa, 10, 0),
+            shown(r.poisson_ratio, 8, 3),
+            shown(r.residual_deviatoric_mpa, 14, 3)
         );
     }
     println!(
@@ -578,12 +600,12 @@ fn trend_svg(r: &SweepReport, kind: &str) -> String {
     let peak: Vec<(f64, f64)> = r
         .rows
         .iter()
-        .map(|x| (x.value, x.peak_deviatoric_mpa))
+        .filter_map(|x| x.peak_deviatoric_mpa.map(|y| (x.value, y)))
         .collect();
     let modulus: Vec<(f64, f64)> = r
         .rows
         .iter()
-        .map(|x| (x.value, x.youngs_modulus_mpa))
+        .filter_map(|x| x.youngs_modulus_mpa.map(|y| (x.value, y)))
         .collect();
     let series = [
         plot::Series {
