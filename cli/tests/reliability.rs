@@ -719,10 +719,19 @@ fn a_sweep_value_that_goes_unstable_keeps_the_others_and_exits_3() {
     let line = err.lines().find(|l| l.starts_with("error")).unwrap();
     // The cause named is the soft walls, not the time step: a disk escaping through a wall
     // is what a wall stiffness (2 t emod) far too low for the stress does without diverging.
-    for m in ["emod=0.5", "unstable at step", "escaped", "walls too soft", "raise emod"] {
+    for m in [
+        "emod=0.5",
+        "unstable at step",
+        "escaped",
+        "walls too soft",
+        "raise emod",
+    ] {
         assert!(line.contains(m), "{line:?} should mention {m:?}");
     }
-    assert!(!line.contains("time step ("), "{line:?} blames the time step");
+    assert!(
+        !line.contains("time step ("),
+        "{line:?} blames the time step"
+    );
     // The unstable value recorded no curve point, so it has no property to report: empty
     // cells, not zeros that read as a measured peak of 0 MPa.
     let table = std::fs::read_to_string(mixed.join("sweep.csv")).unwrap();

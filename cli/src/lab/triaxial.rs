@@ -669,7 +669,9 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         self.step_world()?;
         let (s1, s3, _, _) = stresses(&self.w);
         if !(s1.is_finite() && s3.is_finite()) {
-            return Err(self.unstable(super::Symptom::Divergence("a non-finite wall stress during consolidation".into())));
+            return Err(self.unstable(super::Symptom::Divergence(
+                "a non-finite wall stress during consolidation".into(),
+            )));
         }
         let ok = (s1 - iso).abs() <= 0.01 * iso && (s3 - iso).abs() <= 0.01 * iso;
         let settled = if ok { settled + 1 } else { 0 };
@@ -776,7 +778,9 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         };
         let ev = 1.0 - (1.0 - ea) * (1.0 - el);
         if !(s1.is_finite() && s3.is_finite() && ea.is_finite() && el.is_finite()) {
-            return Err(self.unstable(super::Symptom::Divergence("a non-finite stress or strain".into())));
+            return Err(self.unstable(super::Symptom::Divergence(
+                "a non-finite stress or strain".into(),
+            )));
         }
         // No point enters the curve unless the state it comes from passes the check.
         self.check()?;

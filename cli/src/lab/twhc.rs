@@ -1039,7 +1039,9 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
         let p = self.pressure();
         let pt = self.st.observer.record(&self.w, p);
         if !(pt.convergence.is_finite() && pt.directions.iter().all(|v| v.is_finite())) {
-            return Err(self.unstable(super::Symptom::Divergence("a non-finite convergence".into())));
+            return Err(self.unstable(super::Symptom::Divergence(
+                "a non-finite convergence".into(),
+            )));
         }
         point(p, pt.convergence);
         if self.st.failure.is_none() {
