@@ -269,3 +269,64 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
         );
     }
 }
+
+/// `--stop-after`: a campaign made by the model itself (two triaxial runs on the specimen
+/// diagnose runs on, concatenated) is scored as fitting exactly, since the same model, specimen
+/// and seed give the same curve; started from a weaker bond, the baseline's calibration must
+/// move towards the model that made the data, so it ends with a lower error than it began.
+#[test]
+fn stop_after_scores_a_model_on_its_own_curves_as_exact_and_the_baseline_fit_improves_on_it() {
+    let d = scratch("stop-after");
+    let mut campaign = String::new();
+    for c in ["1", "2"] {
+        let out = d.join(format!("made-{c}"));
+        ok(
+            bin()
+                .args(["triaxial", "--confining", c, "--strain-rate", "0.5"])
+                .args(["--max-strain", "0.008", "--threads", "1", "--specimen"])
+                .arg(specimen())
+                .arg("--out")
+                .arg(&out)
+                .output()
+                .unwrap(),
+            "triaxial",
+        );
+        let text = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+        let skip = usize::from(!campaign.is_empty());
+        for l in text.lines().skip(skip) {
+            campaign.push_str(l);
+            campaign.push('\n');
+        }
+    }
+    let file = d.join("own.csv");
+    std::fs::write(&file, campaign).unwrap();
+    let v = diagnose(&file, &d.join("start"), &["--stop-after", "start"]);
+    assert_eq!(v["stopped_after"], "start");
+    assert_eq!(
+        v["model_runs"], 2,
+        "one run per test, nothing after the start"
+    );
+    let e = f(&v["baseline"]["error_start"]);
+    assert!(e < 1e-9, "the model's own curves scored {e}, not 0");
+    assert!(
+        !d.join("start/checkpoint.bin").exists(),
+        "nothing to resume"
+    );
+    // pb_ten and pb_coh 25 % below the model's: the start misses, the calibration closes in.
+    let weak = ["--stop-after", "baseline", "--budget", "8"];
+    let weak: Vec<&str> = weak
+        .iter()
+        .copied()
+        .chain(["--set", "pb_ten=3.1", "--set", "pb_coh=3.1"])
+        .collect();
+    let v = diagnose(&file, &d.join("baseline"), &weak);
+    assert_eq!(v["stopped_after"], "baseline");
+    let (start, fitted) = (f(&v["baseline"]["error_start"]), f(&v["baseline"]["error"]));
+    assert!(
+        start > 0.05,
+        "a bond 25 % weak should miss its own curves: {start}"
+    );
+    assert!(fitted < 0.5 * start, "calibration {start} -> {fitted}");
+    assert!(d.join("baseline/baseline.toml").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -3,8 +3,8 @@
 # campaign (the preset with the true effect at its true value, from truth.toml), run the way
 # diagnose runs every model (its replica specimens, seeds 1 to 4), against the campaign. No
 # fit can be trusted to beat this by much: what is left is the scatter between the campaign's
-# packings and diagnose's. Each diagnosis is started from the true model and stopped once it
-# has printed that model's error (its first 3 model runs: a few seconds per campaign).
+# packings and diagnose's. Each diagnosis starts from the true model and stops once it has
+# scored it (`--stop-after start`: 3 model runs, a few seconds per campaign).
 #   sh docs/diagnosis/truth.sh DIR      (DIR/campaigns/*.csv and truth.toml, as matrix.sh makes)
 # DIAGNOSE_FLAGS adds flags to every run (the same as the diagnoses being checked); RMIN sets
 # the resolution, mm (default 2.0, the campaigns' own; pass --replicas 4 in DIAGNOSE_FLAGS
@@ -23,8 +23,8 @@ while read -r file effect value; do
     [ "$effect" = none ] || flag="--effect $effect=$value"
     log="$work/$file.log"
     # shellcheck disable=SC2086
-    run_until "^start model" "$log" "$bin" diagnose --measured "$dir/campaigns/$file" $flag \
+    "$bin" diagnose --measured "$dir/campaigns/$file" $flag --stop-after start \
         ${DIAGNOSE_FLAGS:-} --rmin "${RMIN:-2.0}" --strain-rate 0.5 --threads 2 \
-        --out "$work/$file.out"
+        --out "$work/$file.out" > /dev/null 2> "$log" || true
     echo "$file $effect=$value $(grep '^start model' "$log" || echo 'no error printed')"
 done < "$work/list"

@@ -82,6 +82,29 @@ pub struct DiagnoseArgs {
     /// (default: enough for about 1,200 disks in all; 1 with --specimen).
     #[arg(long, value_name = "K")]
     pub replicas: Option<usize>,
+    /// Stop early: `start` once the starting model's error on the campaign is known (a few
+    /// model runs: how well does this model fit?), `baseline` once the baseline is
+    /// calibrated. diagnose.json then has the `baseline` block so far and `stopped_after`.
+    #[arg(long, value_name = "STAGE")]
+    pub stop_after: Option<StopAfter>,
+}
+
+/// Where `--stop-after` ends a diagnosis.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum StopAfter {
+    /// After scoring the starting model on every test.
+    Start,
+    /// After calibrating the baseline (no effect) on every test.
+    Baseline,
+}
+
+impl StopAfter {
+    fn name(self) -> &'static str {
+        match self {
+            StopAfter::Start => "start",
+            StopAfter::Baseline => "baseline",
+        }
+    }
 }
 
 /// Everything a diagnosis needs to start or resume (the checkpoint's configuration).
@@ -103,6 +126,7 @@ struct Job {
     /// The packing flags that remake them (None when the one specimen was a file).
     pack_flags: Option<String>,
     json: bool,
+    stop_after: Option<StopAfter>,
 }
 
 impl Job {
@@ -404,6 +428,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         specimens: Vec::new(),
         pack_flags: None,
         json: a.json,
+        stop_after: a.stop_after,
     };
     curves(job.measured()?)?;
     let dir = output_dir(a.out.as_ref(), "diagnose")?;
@@ -555,7 +580,8 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
     };
     let result = diagnose_all(&ev, job, &tests);
     match result {
-        Ok(d) => finish(dir, job, &tests, &specs[0], &pool, &ev, d),
+        Ok(Reached::All(d)) => finish(dir, job, &tests, &specs[0], &pool, &ev, d),
+        Ok(early) => finish_early(dir, job, &tests, &ev, early),
         Err(e) => {
             if matches!(e, CliError::Interrupted(_)) {
                 ev.save()?;
@@ -579,31 +605,56 @@ struct Diagnosis {
     candidates: Vec<Candidate>,
 }
 
-fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagnosis> {
+/// How far a diagnosis went: all the way, or to its `--stop-after` stage.
+enum Reached {
+    Start {
+        start_error: f64,
+    },
+    Baseline {
+        start_error: f64,
+        baseline: Model,
+        baseline_error: f64,
+    },
+    All(Diagnosis),
+}
+
+fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reached> {
     let n = tests.len();
     let all: Vec<usize> = (0..n).collect();
     let base_knobs = calibrate::knobs(&[])?;
-    eprintln!(
-        "diagnose: calibrating the baseline ({}) on {n} tests, budget {}",
-        base_knobs
-            .iter()
-            .map(|k| k.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", "),
-        job.budget
-    );
+    if job.stop_after == Some(StopAfter::Start) {
+        eprintln!("diagnose: scoring the starting model on {n} tests (--stop-after start)");
+    } else {
+        eprintln!(
+            "diagnose: calibrating the baseline ({}) on {n} tests, budget {}",
+            base_knobs
+                .iter()
+                .map(|k| k.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", "),
+            job.budget
+        );
+    }
     let start_error = diagnose::rms(ev.scores(&job.start, &all)?.iter().map(|s| s.error));
-    // Before the calibration, so that a known model's error on the campaign (the truth
-    // check of docs/diagnosis.md, docs/diagnosis/truth.sh) can be read without the rest.
     eprintln!(
         "start model: error {start_error:.4} on {n} tests ({} replica specimen(s))",
         ev.specs.len()
     );
+    if job.stop_after == Some(StopAfter::Start) {
+        return Ok(Reached::Start { start_error });
+    }
     let (baseline, baseline_error) = ev.fit(&base_knobs, &job.start, &all, job.budget, RHO_BASE)?;
     eprintln!(
         "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",
         ev.runs()
     );
+    if job.stop_after == Some(StopAfter::Baseline) {
+        return Ok(Reached::Baseline {
+            start_error,
+            baseline,
+            baseline_error,
+        });
+    }
     // The Jacobian of the residuals in the base knobs at the calibrated baseline (forward
     // differences in the unit box), shared by every refit below.
     let u0: Vec<f64> = base_knobs
@@ -757,12 +808,75 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Diagno
             fitted: points[mine[j]].1,
         });
     }
-    Ok(Diagnosis {
+    Ok(Reached::All(Diagnosis {
         start_error,
         baseline,
         baseline_error,
         candidates,
-    })
+    }))
+}
+
+/// The outputs of a diagnosis stopped by `--stop-after`: diagnose.json with what is known
+/// (and baseline.toml once the baseline is calibrated), no checkpoint left to resume.
+fn finish_early(
+    dir: &Path,
+    job: &Job,
+    tests: &[CurveTest],
+    ev: &Evaluator,
+    early: Reached,
+) -> Result<()> {
+    let (stage, mut baseline, line) = match early {
+        Reached::Start { start_error } => (
+            StopAfter::Start,
+            serde_json::json!({ "error_start": start_error, "model_start": job.start }),
+            format!("start model: error {start_error:.4}"),
+        ),
+        Reached::Baseline {
+            start_error,
+            baseline,
+            baseline_error,
+        } => {
+            atomic::write(&dir.join("baseline.toml"), baseline.to_toml().as_bytes())?;
+            (
+                StopAfter::Baseline,
+                serde_json::json!({
+                    "error_start": start_error,
+                    "model_start": job.start,
+                    "error": baseline_error,
+                    "model": baseline,
+                    "model_file": "baseline.toml",
+                }),
+                format!("baseline: error {start_error:.4} -> {baseline_error:.4} calibrated ({}/baseline.toml)", dir.display()),
+            )
+        }
+        Reached::All(_) => unreachable!("a full diagnosis finishes in `finish`"),
+    };
+    baseline["tests"] = serde_json::json!(tests.iter().map(|t| t.name.clone()).collect::<Vec<_>>());
+    let v = serde_json::json!({
+        "complete": true,
+        "stopped_after": stage.name(),
+        "measured": job.files.iter().map(|f| f.0.clone()).collect::<Vec<_>>(),
+        "baseline": baseline,
+        "model_runs": ev.runs(),
+        "replicas": job.specimens.len(),
+        "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
+        "error": "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS",
+    });
+    let json = write_json(dir, &v)?;
+    checkpoint::remove(dir)?;
+    if job.json {
+        println!("{json}");
+    } else {
+        println!(
+            "{line}; stopped after the {} (--stop-after {})",
+            match stage {
+                StopAfter::Start => "starting model's score",
+                StopAfter::Baseline => "baseline's calibration",
+            },
+            stage.name()
+        );
+    }
+    Ok(())
 }
 
 fn write_json(dir: &Path, v: &serde_json::Value) -> Result<String> {
