@@ -89,8 +89,9 @@ impl RunArgs {
 #[derive(clap::Args, Debug, Clone)]
 pub struct SpecimenArgs {
     /// A specimen file written by `dem-cli pack` (without one, the command packs its own).
+    /// compare, calibrate and diagnose take it once per replica.
     #[arg(long, value_name = "FILE")]
-    pub specimen: Option<PathBuf>,
+    pub specimen: Vec<PathBuf>,
     /// Minimum disk radius, mm (coarser is faster; the paper's is 0.225).
     #[arg(long, value_name = "MM", default_value_t = 0.225)]
     pub rmin: f64,
@@ -151,8 +152,16 @@ impl SpecimenArgs {
 
     /// Loads the specimen file, or packs one (telling the user on stderr).
     pub fn obtain(&self, model: &Model, run: &RunArgs) -> Result<(Specimen, bool)> {
-        if let Some(p) = &self.specimen {
-            return Ok((Specimen::load(p)?, false));
+        match self.specimen.as_slice() {
+            [] => {}
+            [p] => return Ok((Specimen::load(p)?, false)),
+            many => {
+                return Err(CliError::bad(
+                    "--specimen",
+                    format!("given {} times", many.len()),
+                    "one file (only compare, calibrate and diagnose take one per replica)",
+                ))
+            }
         }
         let cfg = self.pack_config(model, run)?;
         eprintln!(
@@ -169,6 +178,85 @@ impl SpecimenArgs {
         let spec = Specimen::parse(&spec.to_text(), "packed specimen")?;
         Ok((spec, true))
     }
+
+    /// The replica specimens: the `--specimen` files, one per replica (then `k`, when
+    /// given, must count them), or `k` packings (default 1) with seeds `--seed`, `--seed + 1`,
+    /// ... Replica `j`'s runs use the seed plus `j` too.
+    pub fn replicas(
+        &self,
+        model: &Model,
+        run: &RunArgs,
+        k: Option<usize>,
+    ) -> Result<Vec<Specimen>> {
+        let files = &self.specimen;
+        let k = k.unwrap_or(files.len().max(1));
+        if !(1..=MAX_REPLICAS).contains(&k) {
+            return Err(CliError::bad(
+                "--replicas",
+                k,
+                &format!("1 to {MAX_REPLICAS} specimens"),
+            ));
+        }
+        if !files.is_empty() {
+            if k != files.len() {
+                return Err(CliError::bad(
+                    "--replicas",
+                    k,
+                    &format!(
+                        "{} with {} --specimen file(s), one per replica (or drop --specimen to pack {k} with seeds {} to {})",
+                        files.len(),
+                        files.len(),
+                        run.seed,
+                        run.seed + k as u64 - 1
+                    ),
+                ));
+            }
+            return files.iter().map(|p| Specimen::load(p)).collect();
+        }
+        (0..k)
+            .map(|j| {
+                let run = RunArgs {
+                    seed: run.seed + j as u64,
+                    ..run.clone()
+                };
+                self.obtain(model, &run).map(|s| s.0)
+            })
+            .collect()
+    }
+
+    /// The packing flags that remake [`SpecimenArgs::replicas`]' `k` specimens (None for
+    /// `--specimen` files), for a command starting from the same model: genesis scales its
+    /// packing stress by `emod`, so a different model packs different specimens (a command
+    /// running another model loads the saved files: [`saved_specimen_flags`]).
+    pub fn pack_flags(&self, k: usize) -> Option<String> {
+        self.specimen.is_empty().then(|| {
+            format!(
+                "--rmin {} --rratio {} --width {} --height {} --porosity {} --replicas {k}",
+                self.rmin, self.rratio, self.width, self.height, self.porosity
+            )
+        })
+    }
+}
+
+/// Largest `--replicas` accepted.
+pub const MAX_REPLICAS: usize = 64;
+
+/// The file replica `k` (from 0) is saved in: `specimen.txt`, `specimen-2.txt`, ...
+pub fn specimen_file(k: usize) -> String {
+    if k == 0 {
+        "specimen.txt".into()
+    } else {
+        format!("specimen-{}.txt", k + 1)
+    }
+}
+
+/// `--specimen DIR/specimen.txt --specimen DIR/specimen-2.txt ...`: the flags that load the
+/// `k` replica specimens a command saved in its folder (DIR in its printed commands).
+pub fn saved_specimen_flags(k: usize) -> String {
+    (0..k)
+        .map(|j| format!("--specimen DIR/{}", specimen_file(j)))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Makes the output folder: `out` if given, else a new folder `default` (with `-2`, `-3`...

@@ -159,6 +159,23 @@ fn f11_duplicated_flag() {
 }
 
 #[test]
+fn f17_specimen_repeated_in_a_one_specimen_command() {
+    // Refused before either file is read: neither exists.
+    rejects(
+        &[
+            "triaxial",
+            "--confining",
+            "2",
+            "--specimen",
+            "a.txt",
+            "--specimen",
+            "b.txt",
+        ],
+        &["--specimen", "given 2 times", "one file"],
+    );
+}
+
+#[test]
 fn f12_set_malformed() {
     for kv in ["pb_ten", "pb_ten=", "pb_ten=abc", "=3"] {
         rejects(&["uniaxial", "--set", kv], &["--set"]);

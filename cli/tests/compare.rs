@@ -178,6 +178,73 @@ fn a_run_compared_with_itself_has_no_error() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `--replicas 2` runs each test on the packings of seeds 1 and 2 and compares their mean
+/// curve: the same bytes on one thread or two, and each test's model peak is the peak of a
+/// mean, so at most the mean of the two replicas' own peaks (max (f + g) / 2 <= (max f +
+/// max g) / 2) and, the packings differing, not the first replica's.
+#[test]
+fn replicas_compare_the_mean_curve_whatever_the_thread_count() {
+    let dir = scratch("replicas");
+    let campaign = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures/hidden-effect/none-pack101.csv")
+        .display()
+        .to_string();
+    let run = |seed: &str, replicas: &str, threads: &str| -> serde_json::Value {
+        let out = format!("s{seed}-k{replicas}-t{threads}");
+        let (code, stdout, err) = dem(
+            &dir,
+            &[
+                "compare",
+                "--measured",
+                &campaign,
+                "--rmin",
+                "2.0",
+                "--strain-rate",
+                "0.5",
+                "--seed",
+                seed,
+                "--replicas",
+                replicas,
+                "--threads",
+                threads,
+                "--json",
+                "--out",
+                &out,
+            ],
+        );
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&stdout).unwrap()
+    };
+    let (one, two) = (run("1", "1", "2"), run("2", "1", "2"));
+    let mean = run("1", "2", "2");
+    let serial = run("1", "2", "1");
+    let bytes = |dirname: &str| std::fs::read(dir.join(dirname).join("report.json")).unwrap();
+    let (a, b) = (
+        String::from_utf8(bytes("s1-k2-t2")).unwrap(),
+        String::from_utf8(bytes("s1-k2-t1")).unwrap(),
+    );
+    let other_than_threads = |t: &str| -> String {
+        t.lines()
+            .filter(|l| !l.contains("\"threads\""))
+            .collect::<Vec<_>>()
+            .join("\n")
+    };
+    assert_eq!(other_than_threads(&a), other_than_threads(&b));
+    assert_eq!(mean["settings"]["replicas"], 2);
+    assert_eq!(serial["overall_error"], mean["overall_error"]);
+    let peak = |r: &serde_json::Value, i: usize| {
+        r["tests"][i]["peak_deviatoric_mpa"]["model"]
+            .as_f64()
+            .unwrap()
+    };
+    for i in 0..3 {
+        let (p1, p2, pm) = (peak(&one, i), peak(&two, i), peak(&mean, i));
+        assert!(pm <= 0.5 * (p1 + p2) + 1e-9, "test {i}: {pm} vs {p1}, {p2}");
+        assert!(pm != p1, "test {i}: the mean is replica 1 alone ({pm})");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// Writes `text` as `bad.csv`, runs compare on it, and checks the refusal.
 fn rejects(name: &str, text: &str, mentions: &[&str]) {
     let dir = scratch(name);

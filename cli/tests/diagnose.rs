@@ -162,6 +162,33 @@ fn on_the_rolling_campaign_rolling_ranks_first_and_halves_the_held_out_error() {
         "{}",
         first["value"]
     );
+    // The printed compare command loads the four saved replicas (packing again with the
+    // best model's emod would give other specimens), so it scores the best model exactly as
+    // the diagnosis's own best/ report did.
+    let out = dir.join("out");
+    let command = d["commands"][0].as_str().unwrap();
+    assert!(
+        command.contains("--specimen DIR/specimen-4.txt"),
+        "{command}"
+    );
+    let argv: Vec<String> = command
+        .replace("DIR", &out.display().to_string())
+        .split_whitespace()
+        .skip(1)
+        .map(String::from)
+        .chain([
+            "--json".into(),
+            "--out".into(),
+            dir.join("again").display().to_string(),
+        ])
+        .collect();
+    let again = ok(bin().args(&argv).output().unwrap(), "the reproduce command");
+    let again: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("best/report.json")).unwrap()).unwrap();
+    assert_eq!(again["overall_error"], report["overall_error"]);
+    assert_eq!(again["tests"], report["tests"]);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 fn refused(extra: &[&str], campaign: &Path, needles: &[&str]) {
@@ -200,7 +227,7 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("--replicas") && err.contains("1 with --specimen"),
+        err.contains("--replicas") && err.contains("1 with 1 --specimen file(s), one per replica"),
         "{err}"
     );
     refused(

@@ -7,7 +7,9 @@
 //! replays the optimiser from it (the same calls in the same order, answered from the cache)
 //! and carries on, so a resumed calibration writes the same bytes as one never stopped.
 
-use crate::args::{create_dir, output_dir, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    create_dir, output_dir, saved_specimen_flags, specimen_file, ModelArgs, RunArgs, SpecimenArgs,
+};
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
@@ -63,6 +65,11 @@ pub struct CalibrateArgs {
     /// The specimen, loaded or packed once (the same for every evaluation).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
+    /// Specimens each model run is averaged over, packed with seeds --seed, --seed + 1, ...
+    /// (default 1, or one per --specimen file; more smooth out one coarse packing's scatter,
+    /// at that many times the cost).
+    #[arg(long, value_name = "K")]
+    pub replicas: Option<usize>,
 }
 
 /// Everything a calibration needs to start or resume (the checkpoint's configuration).
@@ -80,8 +87,8 @@ struct Job {
     precision_f32: bool,
     seed: u64,
     threads: usize,
-    /// The specimen file's text (the run does not depend on a file that may move).
-    specimen: String,
+    /// The replica specimens' text (the runs do not depend on files that may move).
+    specimens: Vec<String>,
     json: bool,
 }
 
@@ -186,7 +193,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         precision_f32: a.run.precision == crate::args::Precision::F32,
         seed: a.run.seed,
         threads: a.run.threads,
-        specimen: String::new(),
+        specimens: Vec::new(),
         json: a.json,
     };
     check_usable(&job.measured()?, &job.knobs)?;
@@ -198,10 +205,16 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted calibration)",
         ));
     }
-    let (spec, _) = a.specimen.obtain(&start, &a.run)?;
-    job.specimen = spec.to_text();
+    job.specimens = a
+        .specimen
+        .replicas(&start, &a.run, a.replicas)?
+        .iter()
+        .map(|s| s.to_text())
+        .collect();
     create_dir(&dir)?;
-    atomic::write(&dir.join("specimen.txt"), job.specimen.as_bytes())?;
+    for (k, text) in job.specimens.iter().enumerate() {
+        atomic::write(&dir.join(specimen_file(k)), text.as_bytes())?;
+    }
     execute(&dir, &job, Vec::new())
 }
 
@@ -286,7 +299,12 @@ fn save(dir: &Path, job: &Job, calls: &[Evaluation]) -> Result<()> {
 
 fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
     let measured = job.measured()?;
-    let spec = Specimen::parse(&job.specimen, "the calibration's specimen")?;
+    let specs: Vec<Specimen> = job
+        .specimens
+        .iter()
+        .enumerate()
+        .map(|(k, t)| Specimen::parse(t, &format!("the calibration's {}", specimen_file(k))))
+        .collect::<Result<_>>()?;
     let settings = job.settings();
     let pool = crate::args::thread_pool(job.threads)?;
     crate::interrupt::install();
@@ -317,12 +335,12 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
         best: None,
     });
     let error_of = |m: &Model| -> Result<(f64, Vec<Outcome>)> {
-        let outcomes = run_campaign(&measured, &spec, m, &settings, job.max_strain, &pool)?;
+        let outcomes = run_campaign(&measured, &specs, m, &settings, job.max_strain, &pool)?;
         let (rep, _) = build_report(
             &measured,
             &outcomes,
             m,
-            &spec,
+            &specs,
             serde_json::Value::Null,
             false,
         )?;
@@ -426,7 +444,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
         }
         return Err(e);
     }
-    finish(dir, job, &measured, &spec, &u0, st, &stop, &error_of)
+    finish(dir, job, &measured, &specs, &u0, st, &stop, &error_of)
 }
 
 /// The evaluation journal: one row per call of the objective.
@@ -460,7 +478,7 @@ fn finish(
     dir: &Path,
     job: &Job,
     measured: &[Measured],
-    spec: &Specimen,
+    specs: &[Specimen],
     u0: &[f64],
     st: State,
     stop: &str,
@@ -503,9 +521,14 @@ fn finish(
             "max_strain_scalar_runs": job.max_strain,
             "precision": job.settings().precision.name(),
             "seed": job.seed,
-            "particles": spec.disks.len(),
-            "porosity": spec.porosity,
-            "specimen": "specimen.txt in the calibration folder",
+            "particles": specs[0].disks.len(),
+            "porosity": crate::compare::mean_porosity(specs),
+            "replicas": specs.len(),
+            "specimen": if specs.len() == 1 {
+                "specimen.txt in the calibration folder".to_string()
+            } else {
+                format!("the mean of {} replica specimens, specimen.txt to {} in the calibration folder", specs.len(), specimen_file(specs.len() - 1))
+            },
             "measured": job.files.iter().map(|f| f.0.clone()).collect::<Vec<_>>(),
             "model": m,
         })
@@ -514,7 +537,7 @@ fn finish(
         measured,
         &start_outcomes,
         &job.start,
-        spec,
+        specs,
         settings(&job.start),
         true,
     )?;
@@ -524,7 +547,7 @@ fn finish(
         measured,
         after,
         &after_model,
-        spec,
+        specs,
         settings(&after_model),
         true,
     )?;
@@ -558,8 +581,10 @@ fn finish(
         })
         .collect();
     let files = campaign::measured_flags(&job.files);
+    // The saved replicas: packing again with the fitted emod would give other specimens.
+    let specimen_flags = saved_specimen_flags(job.specimens.len());
     let reproduce = format!(
-        "dem-cli compare {} --model DIR/model.toml --specimen DIR/specimen.txt --strain-rate {} \
+        "dem-cli compare {} --model DIR/model.toml {specimen_flags} --strain-rate {} \
          --output-every {} --max-strain {} --precision {} --seed {}",
         files,
         job.strain_rate,
@@ -609,8 +634,12 @@ fn finish(
             );
         }
         println!(
-            "wrote {}/{{model.toml, calibrate.json, evaluations.csv, specimen.txt}}, before/ and after/ reports",
-            dir.display()
+            "wrote {}/{{model.toml, calibrate.json, evaluations.csv, {}}}, before/ and after/ reports",
+            dir.display(),
+            match job.specimens.len() {
+                1 => specimen_file(0),
+                k => format!("{} ... {}", specimen_file(0), specimen_file(k - 1)),
+            }
         );
         println!(
             "reproduce: {}",

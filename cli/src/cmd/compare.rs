@@ -67,6 +67,11 @@ pub struct CompareArgs {
     /// The specimen, loaded or packed (one for every test).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
+    /// Specimens each test is run on and averaged over, packed with seeds --seed, --seed + 1,
+    /// ... (default 1, or one per --specimen file, as diagnose's and calibrate's reproduce
+    /// commands pass them).
+    #[arg(long, value_name = "K")]
+    pub replicas: Option<usize>,
 }
 
 /// Checks the run flags shared by `compare` and `sweep`.
@@ -100,15 +105,16 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     // Every file is read and checked before anything runs or any folder is made.
     let measured = campaign::read_all(&c.measured, &c.tests)?;
     let dir = output_dir(a.out.as_ref(), "compare")?;
-    let (spec, _) = a.specimen.obtain(&model, &a.run)?;
+    let specs = a.specimen.replicas(&model, &a.run, a.replicas)?;
     let settings = c.settings(&a.run);
     let pool = crate::args::thread_pool(a.run.threads)?;
     eprintln!(
-        "running the model for {} test(s), {} at a time",
+        "running the model for {} test(s) on {} specimen(s), {} run(s) at a time",
         measured.len(),
-        a.run.threads.min(measured.len().max(1))
+        specs.len(),
+        a.run.threads.min((measured.len() * specs.len()).max(1))
     );
-    let outcomes = run_campaign(&measured, &spec, &model, &settings, c.max_strain, &pool)?;
+    let outcomes = run_campaign(&measured, &specs, &model, &settings, c.max_strain, &pool)?;
     let settings_json = serde_json::json!({
         "strain_rate_per_s": c.strain_rate,
         "output_every": c.output_every,
@@ -116,13 +122,18 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         "precision": a.run.precision.name(),
         "threads": a.run.threads,
         "seed": a.run.seed,
-        "particles": spec.disks.len(),
-        "porosity": spec.porosity,
-        "specimen": a.specimen.specimen.as_ref().map_or("packed by this run".to_string(), |p| p.display().to_string()),
+        "particles": specs[0].disks.len(),
+        "porosity": crate::compare::mean_porosity(&specs),
+        "replicas": specs.len(),
+        "specimen": if a.specimen.specimen.is_empty() {
+            "packed by this run".to_string()
+        } else {
+            a.specimen.specimen.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        },
         "measured": c.measured.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "model": model,
     });
-    let (rep, plots) = build_report(&measured, &outcomes, &model, &spec, settings_json, true)?;
+    let (rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;
     let json = report::write_folder(&dir, &rep, &plots, &measured)?;
     if a.json {
         println!("{json}");

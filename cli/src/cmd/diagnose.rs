@@ -10,7 +10,10 @@
 //! is cached by the exact model and test; the cache is the checkpoint, and `dem-cli resume
 //! DIR` replays the whole diagnosis from it to the same bytes.
 
-use crate::args::{create_dir, output_dir, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    create_dir, output_dir, saved_specimen_flags, specimen_file, ModelArgs, RunArgs, SpecimenArgs,
+    MAX_REPLICAS,
+};
 use crate::calibrate::{self, Knob};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
@@ -39,8 +42,6 @@ pub const MAX_BUDGET: usize = 10_000;
 /// many disks in all (4 at Rmin 2.0 mm, 1 at Rmin 1.0 mm): at 300 disks one packing's curve
 /// scatters about the expected curve by more than most effects move it (docs/diagnosis.md).
 pub const REPLICA_DISKS: usize = 1200;
-/// Largest `--replicas` accepted.
-pub const MAX_REPLICAS: usize = 64;
 /// COBYLA's first step for the baseline, in the unit box: a factor of 1.17 on a modulus or a
 /// strength, 0.04 on fric, 0.09 on kn/ks. Calibrate's 0.1 (a factor of 1.7) is too coarse
 /// for a budget of 20 from a preset that is already near: the first simplex overshoots and
@@ -440,62 +441,26 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         ));
     }
     let sp = &a.specimen;
-    let replicas = match (a.replicas, &sp.specimen) {
-        (Some(k), _) if !(1..=MAX_REPLICAS).contains(&k) => {
-            return Err(CliError::bad(
-                "--replicas",
-                k,
-                &format!("1 to {MAX_REPLICAS} specimens"),
-            ))
-        }
-        (Some(k), Some(f)) if k > 1 => {
-            return Err(CliError::bad(
-                "--replicas",
-                k,
-                &format!(
-                    "1 with --specimen ({} is one packing; drop --specimen to pack {k} with seeds {} to {})",
-                    f.display(),
-                    a.run.seed,
-                    a.run.seed + k as u64 - 1
-                ),
-            ))
-        }
-        (Some(k), _) => k,
-        (None, Some(_)) => 1,
-        (None, None) => {
+    let replicas = match (a.replicas, sp.specimen.len()) {
+        (Some(k), _) => Some(k),
+        (None, 0) => {
             let n = sp.pack_config(&start, &a.run)?.disk_count().max(1);
-            ((REPLICA_DISKS as f64 / n as f64).round() as usize).clamp(1, MAX_REPLICAS)
+            Some(((REPLICA_DISKS as f64 / n as f64).round() as usize).clamp(1, MAX_REPLICAS))
         }
+        (None, _) => None,
     };
-    for k in 0..replicas {
-        let run = RunArgs {
-            seed: a.run.seed + k as u64,
-            ..a.run.clone()
-        };
-        let (spec, _) = sp.obtain(&start, &run)?;
-        job.specimens.push(spec.to_text());
-    }
-    if sp.specimen.is_none() {
-        job.pack_flags = Some(format!(
-            "--rmin {} --rratio {} --width {} --height {} --porosity {} --replicas {replicas}",
-            sp.rmin, sp.rratio, sp.width, sp.height, sp.porosity
-        ));
-    }
+    job.specimens = sp
+        .replicas(&start, &a.run, replicas)?
+        .iter()
+        .map(|s| s.to_text())
+        .collect();
+    job.pack_flags = sp.pack_flags(job.specimens.len());
     create_dir(&dir)?;
     for (k, text) in job.specimens.iter().enumerate() {
         atomic::write(&dir.join(specimen_file(k)), text.as_bytes())?;
     }
     atomic::write(&dir.join("start.toml"), job.start.to_toml().as_bytes())?;
     execute(&dir, &job, Vec::new())
-}
-
-/// The file replica `k` (from 0) is saved in: `specimen.txt`, `specimen-2.txt`, ...
-fn specimen_file(k: usize) -> String {
-    if k == 0 {
-        "specimen.txt".into()
-    } else {
-        format!("specimen-{}.txt", k + 1)
-    }
 }
 
 /// Continues the diagnosis checkpointed in `dir`.
@@ -580,7 +545,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
     };
     let result = diagnose_all(&ev, job, &tests);
     match result {
-        Ok(Reached::All(d)) => finish(dir, job, &tests, &specs[0], &pool, &ev, d),
+        Ok(Reached::All(d)) => finish(dir, job, &tests, &specs, &pool, &ev, d),
         Ok(early) => finish_early(dir, job, &tests, &ev, early),
         Err(e) => {
             if matches!(e, CliError::Interrupted(_)) {
@@ -901,7 +866,7 @@ fn finish(
     dir: &Path,
     job: &Job,
     tests: &[CurveTest],
-    spec: &Specimen,
+    specs: &[Specimen],
     pool: &rayon::ThreadPool,
     ev: &Evaluator,
     d: Diagnosis,
@@ -949,12 +914,12 @@ fn finish(
     let measured: Vec<Measured> = tests.iter().cloned().map(Measured::Curve).collect();
     let settings = job.settings();
     for (name, m) in [("baseline", &d.baseline), ("best", &best_model)] {
-        let outcomes = run_campaign(&measured, spec, m, &settings, 0.05, pool)?;
+        let outcomes = run_campaign(&measured, specs, m, &settings, 0.05, pool)?;
         let (rep, plots) = build_report(
             &measured,
             &outcomes,
             m,
-            spec,
+            specs,
             serde_json::json!({ "model": m, "seed": job.seed, "precision": settings.precision.name() }),
             true,
         )?;
@@ -1001,12 +966,15 @@ fn finish(
         job.settings().precision.name(),
         job.seed
     );
-    // compare runs one specimen: replica 1's, which the reports show too.
-    let common = format!("--specimen DIR/specimen.txt {run_flags}");
+    // compare loads the saved replicas (packing them again with the best model's emod would
+    // give other specimens), so it shows the mean curves of the reports and the ranking;
+    // diagnose starts from the same model, so its packing flags remake them.
+    let saved = format!("{} {run_flags}", saved_specimen_flags(job.specimens.len()));
     let diagnose_flags = match &job.pack_flags {
         Some(p) => format!("{p} {run_flags}"),
-        None => common.clone(),
+        None => saved.clone(),
     };
+    let common = saved;
     let tests_flags: String = job.tests.iter().map(|t| format!(" --test {t}")).collect();
     let commands = vec![
         format!(
@@ -1097,7 +1065,7 @@ fn finish(
     }
     println!("{verdict}");
     println!(
-        "best model: {}/model.toml (error {best_error:.4} on all tests, {}); reports in {}/baseline and {}/best (on specimen.txt)",
+        "best model: {}/model.toml (error {best_error:.4} on all tests, {}); reports in {}/baseline and {}/best",
         dir.display(),
         match job.specimens.len() {
             1 => "one specimen".to_string(),

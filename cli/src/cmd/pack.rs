@@ -26,7 +26,7 @@ pub struct PackArgs {
 /// Packs and writes the specimen.
 pub fn run(a: &PackArgs) -> Result<()> {
     a.run.validate()?;
-    if a.specimen.specimen.is_some() {
+    if !a.specimen.specimen.is_empty() {
         return Err(CliError::Input(
             "pack makes a specimen: --specimen is not accepted here (use --out)".into(),
         ));

@@ -274,7 +274,7 @@ fn validate(a: &TwhcArgs) -> Result<()> {
 /// The specimen of the test: the given file (a block is cut, an annulus used as it is) or a
 /// packed block, cut.
 fn specimen(a: &TwhcArgs, model: &Model) -> Result<(Specimen, bool)> {
-    if a.specimen.specimen.is_none() {
+    if a.specimen.specimen.is_empty() {
         check_hole(a.borehole, a.specimen.rmin, a.specimen.rratio)?;
     }
     let mut block_args = a.specimen.clone();

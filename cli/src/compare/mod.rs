@@ -276,46 +276,81 @@ pub enum Outcome {
     Scalar(Option<TriaxialResult>),
 }
 
-/// Runs the model through every measured test, in parallel on `pool` (each run on one thread,
-/// so the results do not depend on the pool's size); `max_strain` bounds the runs behind
-/// scalar properties, curves go as far as [`model_max_strain`].
+/// Runs the model through every measured test on every replica specimen, in parallel on
+/// `pool` (each run on one thread, so the results do not depend on the pool's size), and
+/// gives each test the mean curve over the replicas (replica `k` runs with the seed plus `k`,
+/// as diagnose's runs do; one specimen gives its run unchanged). `max_strain` bounds the runs
+/// behind scalar properties, curves go as far as [`model_max_strain`]. A mean result keeps
+/// the first replica's bookkeeping (particles, bonds, steps, stop reason).
 pub fn run_campaign(
     measured: &[Measured],
-    spec: &Specimen,
+    specs: &[Specimen],
     model: &Model,
     settings: &RunSettings,
     max_strain: f64,
     pool: &rayon::ThreadPool,
 ) -> Result<Vec<Outcome>> {
-    pool.install(|| {
-        measured
-            .par_iter()
-            .map(|m| match m {
-                Measured::Curve(t) => run_test(
-                    spec,
-                    model,
-                    settings,
-                    t.confining,
-                    model_max_strain(t),
-                    false,
-                )
-                .map(Outcome::Curve),
-                Measured::Scalar(t) => {
-                    // The bulk density needs no run; anything else does.
-                    let needs = t.properties.iter().any(|p| p.0 != Property::BulkDensity);
-                    if needs {
-                        run_test(spec, model, settings, t.confining, max_strain, true)
-                            .map(|r| Outcome::Scalar(Some(r)))
-                    } else {
-                        Ok(Outcome::Scalar(None))
-                    }
-                }
-                Measured::Twhc(_) => Err(CliError::Input(
-                    "comparing TWHC convergence is not supported yet".into(),
-                )),
+    if let Some(t) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
+        return Err(CliError::Input(format!(
+            "test {}: comparing TWHC convergence is not supported yet",
+            t.name()
+        )));
+    }
+    // The runs each test needs: none for a table of bulk density alone.
+    let plan: Vec<Option<(f64, f64, bool)>> = measured
+        .iter()
+        .map(|m| match m {
+            Measured::Curve(t) => Some((t.confining, model_max_strain(t), false)),
+            Measured::Scalar(t) => t
+                .properties
+                .iter()
+                .any(|p| p.0 != Property::BulkDensity)
+                .then_some((t.confining, max_strain, true)),
+            Measured::Twhc(_) => None,
+        })
+        .collect();
+    let runs: Vec<(usize, usize)> = plan
+        .iter()
+        .enumerate()
+        .filter(|p| p.1.is_some())
+        .flat_map(|(i, _)| (0..specs.len()).map(move |k| (i, k)))
+        .collect();
+    let results: Vec<TriaxialResult> = pool.install(|| {
+        runs.par_iter()
+            .map(|&(i, k)| {
+                let (confining, strain, post_peak_stop) = plan[i].expect("planned");
+                let s = RunSettings {
+                    seed: settings.seed.wrapping_add(k as u64),
+                    ..*settings
+                };
+                run_test(&specs[k], model, &s, confining, strain, post_peak_stop)
             })
             .collect::<Result<Vec<_>>>()
-    })
+    })?;
+    let mut results = results.into_iter();
+    let mut outcomes = Vec::new();
+    for (m, p) in measured.iter().zip(&plan) {
+        let mean = match p {
+            Some(_) => {
+                let mine: Vec<TriaxialResult> = results.by_ref().take(specs.len()).collect();
+                let curves: Vec<Vec<CurvePoint>> = mine.iter().map(|r| r.curve.clone()).collect();
+                let mut first = mine.into_iter().next().expect("one replica or more");
+                first.curve = crate::diagnose::mean_curve(&curves);
+                Some(first)
+            }
+            None => None,
+        };
+        outcomes.push(match m {
+            Measured::Curve(_) => Outcome::Curve(mean.expect("a curve test is run")),
+            _ => Outcome::Scalar(mean),
+        });
+    }
+    Ok(outcomes)
+}
+
+/// The mean porosity of the replica specimens (the bulk density the model reports).
+pub fn mean_porosity(specs: &[Specimen]) -> f64 {
+    specs.iter().map(|s| s.porosity).sum::<f64>() / specs.len().max(1) as f64
 }
 
 /// The comparison report of `outcomes` against `measured`, and with `plots` one SVG per
@@ -324,11 +359,11 @@ pub fn build_report(
     measured: &[Measured],
     outcomes: &[Outcome],
     model: &Model,
-    spec: &Specimen,
+    specs: &[Specimen],
     settings: serde_json::Value,
     plots: bool,
 ) -> Result<(report::Report, Vec<(String, String)>)> {
-    let bulk_density = model.density * (1.0 - spec.porosity);
+    let bulk_density = model.density * (1.0 - mean_porosity(specs));
     let mut tests = Vec::new();
     let mut svgs = Vec::new();
     for (k, (m, o)) in measured.iter().zip(outcomes).enumerate() {
