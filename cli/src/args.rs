@@ -250,6 +250,16 @@ pub fn specimen_file(k: usize) -> String {
     }
 }
 
+/// The replica specimens a checkpointed job keeps as text, parsed; `whose` names the job in
+/// an error ("the calibration's specimen-2.txt").
+pub fn parse_replicas(texts: &[String], whose: &str) -> Result<Vec<Specimen>> {
+    texts
+        .iter()
+        .enumerate()
+        .map(|(k, t)| Specimen::parse(t, &format!("{whose} {}", specimen_file(k))))
+        .collect()
+}
+
 /// `--specimen DIR/specimen.txt --specimen DIR/specimen-2.txt ...`: the flags that load the
 /// `k` replica specimens a command saved in its folder (DIR in its printed commands).
 pub fn saved_specimen_flags(k: usize) -> String {

@@ -8,7 +8,8 @@
 //! and carries on, so a resumed calibration writes the same bytes as one never stopped.
 
 use crate::args::{
-    create_dir, output_dir, saved_specimen_flags, specimen_file, ModelArgs, RunArgs, SpecimenArgs,
+    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, ModelArgs,
+    RunArgs, SpecimenArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -299,12 +300,7 @@ fn save(dir: &Path, job: &Job, calls: &[Evaluation]) -> Result<()> {
 
 fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
     let measured = job.measured()?;
-    let specs: Vec<Specimen> = job
-        .specimens
-        .iter()
-        .enumerate()
-        .map(|(k, t)| Specimen::parse(t, &format!("the calibration's {}", specimen_file(k))))
-        .collect::<Result<_>>()?;
+    let specs = parse_replicas(&job.specimens, "the calibration's")?;
     let settings = job.settings();
     let pool = crate::args::thread_pool(job.threads)?;
     crate::interrupt::install();

@@ -11,8 +11,8 @@
 //! DIR` replays the whole diagnosis from it to the same bytes.
 
 use crate::args::{
-    create_dir, output_dir, saved_specimen_flags, specimen_file, ModelArgs, RunArgs, SpecimenArgs,
-    MAX_REPLICAS,
+    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, ModelArgs,
+    RunArgs, SpecimenArgs, MAX_REPLICAS,
 };
 use crate::calibrate::{self, Knob};
 use crate::checkpoint::{self, Checkpoint};
@@ -520,12 +520,7 @@ fn argmin(n: usize, f: impl Fn(usize) -> f64) -> usize {
 
 fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
     let tests = curves(job.measured()?)?;
-    let specs: Vec<Specimen> = job
-        .specimens
-        .iter()
-        .enumerate()
-        .map(|(k, t)| Specimen::parse(t, &format!("the diagnosis's {}", specimen_file(k))))
-        .collect::<Result<_>>()?;
+    let specs = parse_replicas(&job.specimens, "the diagnosis's")?;
     let pool = crate::args::thread_pool(job.threads)?;
     crate::interrupt::install();
     let ev = Evaluator {
