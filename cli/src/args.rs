@@ -7,7 +7,7 @@ use crate::error::{CliError, Result};
 use crate::genesis::{PackConfig, DEFAULT_SIGMA0};
 use crate::model::{self, Model, PRESET_POROSITY};
 use crate::specimen::Specimen;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Floating-point precision of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -248,6 +248,15 @@ pub fn specimen_file(k: usize) -> String {
     } else {
         format!("specimen-{}.txt", k + 1)
     }
+}
+
+/// Saves the replica specimens' text in `dir` as `specimen.txt`, `specimen-2.txt`, ...
+/// (atomically), where the printed commands ([`saved_specimen_flags`]) load them from.
+pub fn write_replicas(dir: &Path, texts: &[String]) -> Result<()> {
+    for (k, text) in texts.iter().enumerate() {
+        crate::output::atomic::write(&dir.join(specimen_file(k)), text.as_bytes())?;
+    }
+    Ok(())
 }
 
 /// The replica specimens a checkpointed job keeps as text, parsed; `whose` names the job in

@@ -8,8 +8,8 @@
 //! and carries on, so a resumed calibration writes the same bytes as one never stopped.
 
 use crate::args::{
-    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, ModelArgs,
-    RunArgs, SpecimenArgs,
+    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
+    ModelArgs, RunArgs, SpecimenArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -213,9 +213,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         .map(|s| s.to_text())
         .collect();
     create_dir(&dir)?;
-    for (k, text) in job.specimens.iter().enumerate() {
-        atomic::write(&dir.join(specimen_file(k)), text.as_bytes())?;
-    }
+    write_replicas(&dir, &job.specimens)?;
     execute(&dir, &job, Vec::new())
 }
 

@@ -11,8 +11,8 @@
 //! DIR` replays the whole diagnosis from it to the same bytes.
 
 use crate::args::{
-    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, ModelArgs,
-    RunArgs, SpecimenArgs, MAX_REPLICAS,
+    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
+    ModelArgs, RunArgs, SpecimenArgs, MAX_REPLICAS,
 };
 use crate::calibrate::{self, Knob};
 use crate::checkpoint::{self, Checkpoint};
@@ -456,9 +456,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         .collect();
     job.pack_flags = sp.pack_flags(job.specimens.len());
     create_dir(&dir)?;
-    for (k, text) in job.specimens.iter().enumerate() {
-        atomic::write(&dir.join(specimen_file(k)), text.as_bytes())?;
-    }
+    write_replicas(&dir, &job.specimens)?;
     atomic::write(&dir.join("start.toml"), job.start.to_toml().as_bytes())?;
     execute(&dir, &job, Vec::new())
 }
