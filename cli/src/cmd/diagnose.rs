@@ -486,6 +486,12 @@ const JACOBIAN_STEP: f64 = 0.05;
 const REFIT_DAMPING: f64 = 0.01;
 /// Largest refit move of one knob in the unit box (a factor of about 3 on a modulus).
 const REFIT_MAX_STEP: f64 = 0.2;
+/// Gauss-Newton steps of each refit. The steps after the first are chord steps: the
+/// baseline's Jacobian again, with the residuals of the previous step's model on the tests
+/// it is fitted to. Each step's model is a point the folds may choose from, so a step that
+/// overshoots (one step from a baseline that had absorbed the effect can go past the truth)
+/// is not forced on the candidate.
+const REFIT_STEPS: usize = 2;
 
 /// What one candidate (or the baseline, `effect` None) scored.
 struct Candidate {
@@ -645,7 +651,7 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
         "scanning {} effect(s) at {:?} x their useful maximum on the baseline, then refitting the base knobs with each candidate, once per fold: {} model runs",
         effects.len(),
         SCAN,
-        (probes.len() + scan.len() + (1 + effects.len()) * n) * n
+        (probes.len() + scan.len() + REFIT_STEPS * (1 + effects.len()) * n) * n
     );
     let pairs = |ms: &mut dyn Iterator<Item = Model>| -> Vec<(Model, usize)> {
         ms.flat_map(|m| all.iter().map(move |&i| (m, i))).collect()
@@ -672,22 +678,22 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
         })
         .collect();
     let scanned = &first[probes.len() * n..];
-    // The refits: each scanned model with its base knobs moved by one regularised
-    // Gauss-Newton step fitted on all tests but the one left out. An effect is judged with
+    // The refits: each scanned model with its base knobs moved by regularised Gauss-Newton
+    // steps (REFIT_STEPS) fitted on all tests but the one left out. An effect is judged with
     // the baseline recalibrated around it (else the baseline, which has already absorbed
     // part of the effect, counts it twice), and the baseline is judged refitted the same
     // way, so that neither has seen the test it is scored on.
     // Per candidate and fold, only the refit the linearised residuals predict to fit the
     // other tests best is run (one model per candidate and fold instead of one per scanned
     // value: the 10-minute budget at Rmin 1.0 mm).
-    let mut refits: Vec<(Option<usize>, Model, usize)> = Vec::new();
+    let mut refits: Vec<(Option<usize>, Model, usize, Vec<f64>)> = Vec::new();
     let owners: Vec<Option<usize>> = std::iter::once(None)
         .chain((0..effects.len()).map(Some))
         .collect();
     for c in &owners {
         for k in 0..n {
             let fit: Vec<usize> = (0..n).filter(|&i| i != k).collect();
-            let mut best: Option<(f64, Model)> = None;
+            let mut best: Option<(f64, Model, Vec<f64>)> = None;
             for (j, (e, m)) in scan.iter().enumerate() {
                 if e != c {
                     continue;
@@ -702,15 +708,39 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
                 let moved: Vec<f64> = u.iter().zip(&u0).map(|(a, b)| a - b).collect();
                 let predicted = diagnose::predicted_error(&jacobian, &r, &fit, &moved);
                 if best.as_ref().is_none_or(|b| predicted < b.0) {
-                    best = Some((predicted, calibrate::model_at(&base_knobs, m, &u)?));
+                    best = Some((predicted, calibrate::model_at(&base_knobs, m, &u)?, u));
                 }
             }
-            if let Some((_, m)) = best {
-                refits.push((*c, m, k));
+            if let Some((_, m, u)) = best {
+                refits.push((*c, m, k, u));
             }
         }
     }
-    let second = ev.scores_of(&pairs(&mut refits.iter().map(|p| p.1)))?;
+    // Each step's refits are run on every test (the folds score them on the test left out);
+    // their residuals on the other tests give the next chord step.
+    let mut stepped: Vec<(Option<usize>, Model, usize)> = Vec::new();
+    let mut second: Vec<Score> = Vec::new();
+    for step in 0..REFIT_STEPS {
+        let runs = ev.assess(&pairs(&mut refits.iter().map(|p| p.1)))?;
+        let mut next = Vec::new();
+        if step + 1 < REFIT_STEPS {
+            for (j, (c, m, k, u)) in refits.iter().enumerate() {
+                let fit: Vec<usize> = (0..n).filter(|i| i != k).collect();
+                let r = residual_of(&runs[j * n..(j + 1) * n]);
+                let du = diagnose::gauss_newton_step(&jacobian, &r, &fit, REFIT_DAMPING);
+                let u: Vec<f64> = u
+                    .iter()
+                    .zip(&du)
+                    .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
+                    .collect();
+                next.push((*c, calibrate::model_at(&base_knobs, m, &u)?, *k, u));
+            }
+        }
+        second.extend(runs.into_iter().map(|r| r.0));
+        stepped.extend(refits.drain(..).map(|(c, m, k, _)| (c, m, k)));
+        refits = next;
+    }
+    let refits = stepped;
     // The points each candidate may choose from: its scanned models, and their refits.
     let points: Vec<(Option<usize>, Model, Vec<Score>)> = scan
         .iter()
@@ -1018,7 +1048,7 @@ fn finish(
         "method": {
             "baseline": format!("COBYLA from the starting model on {}, every test, budget {}", calibrate::DEFAULT_FIT.join(", "), job.budget),
             "scan": format!("the baseline, and each effect on it at {SCAN:?} x its useful maximum"),
-            "refit": format!("per candidate and fold, the scanned model whose linearised refit predicts the best fit on the other tests, with {} moved by one Gauss-Newton step (Jacobian by forward differences of {JACOBIAN_STEP} in the unit box at the baseline, damping {REFIT_DAMPING}, at most {REFIT_MAX_STEP} per knob)", calibrate::DEFAULT_FIT.join(", ")),
+            "refit": format!("per candidate and fold, the scanned model whose linearised refit predicts the best fit on the other tests, with {} moved by {REFIT_STEPS} Gauss-Newton steps, each step's model a point the folds may choose (Jacobian by forward differences of {JACOBIAN_STEP} in the unit box at the baseline, reused by the later chord steps, damping {REFIT_DAMPING}, at most {REFIT_MAX_STEP} per knob per step)", calibrate::DEFAULT_FIT.join(", ")),
             "folds": "leave one test out: each candidate (the baseline, or one effect) takes, among its scanned models and its refit fitted without the test left out, the one best on the other tests, and is scored with it on the test left out",
             "replicas": "each model run is the mean curve of the test on the replica specimens",
             "error": "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS",
