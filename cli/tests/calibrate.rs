@@ -2,7 +2,8 @@
 //! a campaign made by a known model on the same specimen and seed is recovered from the
 //! preset; the knobs stay within their bounds; the written model.toml reproduces the fitted
 //! curve with `triaxial --model`; bad input is refused with exit code 2 before any folder is
-//! made; a calibration killed with SIGKILL resumes to the same bytes.
+//! made; a calibration killed with SIGKILL resumes to the same bytes; with `--replicas` it
+//! scores the mean curve of its packings, exactly as `compare --replicas` does.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -311,6 +312,68 @@ fn an_effect_named_with_effect_is_fitted_over_its_range() {
     )
     .unwrap();
     assert_eq!(m.get("softening"), Some(fitted), "{file}");
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `--replicas 2`: the objective is the error of the mean curve over two packings, the one
+/// `compare` reports on the same two specimens, not the first packing's. So compare on the
+/// saved specimens gives calibrate's error before (the start model) and after (the printed
+/// command with model.toml) exactly, and compare on the first specimen alone gives another
+/// number. The fit cannot end worse than its start, which is one of its evaluations.
+#[test]
+fn with_replicas_calibrate_scores_the_mean_curve_that_compare_scores() {
+    let d = scratch("replicas");
+    let camp = campaign(&d, &["emod=1300", "pb_emod=1300"], &["2"]);
+    let out = d.join("fit");
+    let mut args = calibrate_args(&camp, &out, "emod", "6", "2");
+    // calibrate packs its own two replicas (seeds 1 and 2) instead of the shared specimen.
+    let at = args.iter().position(|a| a == "--specimen").unwrap();
+    args.drain(at..at + 2);
+    args.extend(["--rmin", "2.0", "--replicas", "2"].map(String::from));
+    let j = json(&ok(bin().args(&args).output().unwrap(), "calibrate"));
+    let (before, after) = (
+        j["error_before"].as_f64().unwrap(),
+        j["error_after"].as_f64().unwrap(),
+    );
+    assert!(after <= before, "error {before} -> {after}");
+    let command = j["reproduce"].as_str().unwrap();
+    assert!(
+        command.contains("--specimen DIR/specimen-2.txt"),
+        "{command}"
+    );
+    let compare = |argv: Vec<String>, name: &str| -> f64 {
+        let o = ok(
+            bin()
+                .args(argv)
+                .args(["--json", "--threads", "2", "--out"])
+                .arg(d.join(name))
+                .output()
+                .unwrap(),
+            name,
+        );
+        let rep: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        rep["overall_error"].as_f64().unwrap()
+    };
+    let printed: Vec<String> = command
+        .replace("DIR", &out.display().to_string())
+        .split_whitespace()
+        .skip(1)
+        .map(String::from)
+        .collect();
+    assert_eq!(compare(printed.clone(), "again"), after);
+    // The same command with the start model: drop `--model DIR/model.toml`.
+    let at = printed.iter().position(|a| a == "--model").unwrap();
+    let mut start = printed.clone();
+    start.drain(at..at + 2);
+    assert_eq!(compare(start.clone(), "start"), before);
+    // One replica alone scores something else: the mean is what was fitted.
+    let at = start
+        .iter()
+        .position(|a| a.ends_with("specimen-2.txt"))
+        .unwrap();
+    start.drain(at - 1..at + 1);
+    let one = compare(start, "one");
+    assert!(one != before, "one replica {one}, two {before}");
     let _ = std::fs::remove_dir_all(&d);
 }
 
