@@ -375,6 +375,7 @@ mod tests {
             name: "t".into(),
             kind: Kind::Triaxial,
             confining: 1e6,
+            strain_rate: None,
             strain: pts.iter().map(|p| p.axial_strain).collect(),
             q: pts.iter().map(|p| p.q()).collect(),
             lateral: lat.then(|| pts.iter().map(|p| p.lateral_strain).collect()),

@@ -1,6 +1,6 @@
 //! `dem-cli compare` at coarse resolution: a run compared with itself, campaigns made with one
 //! parameter changed landing their largest error in the stage that parameter governs, the
-//! scalar form, and the bad-input cases (exit 2, file:line:column, no output folder).
+//! scalar form, tests at their own strain rate, and the bad-input cases (exit 2, file:line:column, no output folder).
 
 mod common;
 
@@ -175,6 +175,63 @@ fn a_run_compared_with_itself_has_no_error() {
     }
     let svg = std::fs::read_to_string(dir.join("cmp/01-uniaxial.svg")).unwrap();
     roxmltree::Document::parse(&svg).expect("the plot is well-formed XML");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A test that carries its own strain rate (column `strain_rate_per_s`) is run at that rate,
+/// whatever `--strain-rate` says: a uniaxial run at 2 /s, compared with the column at
+/// `--strain-rate 0.5`, has no error; without the column the same curve is compared with a
+/// run at 0.5 /s, which is another curve (the loading rate changes a DEM curve: inertia, and
+/// the steps between output points).
+#[test]
+fn a_test_with_its_own_strain_rate_is_run_at_that_rate() {
+    let dir = scratch("own-rate");
+    std::fs::write(dir.join("spec.txt"), specimen().to_text()).unwrap();
+    let common = [
+        "--specimen",
+        "spec.txt",
+        "--threads",
+        "1",
+        "--max-strain",
+        "0.006",
+    ];
+    let mut args = vec!["uniaxial", "--strain-rate", "2", "--out", "run"];
+    args.extend(common);
+    let (code, _, err) = dem(&dir, &args);
+    assert_eq!(code, 0, "{err}");
+    let curve = std::fs::read_to_string(dir.join("run/curve.csv")).unwrap();
+    let mut header = true;
+    let rated: String = curve
+        .lines()
+        .map(|l| {
+            if l.starts_with('#') {
+                format!("{l}\n")
+            } else if std::mem::take(&mut header) {
+                format!("{l},strain_rate_per_s\n")
+            } else {
+                format!("{l},2\n")
+            }
+        })
+        .collect();
+    std::fs::write(dir.join("rated.csv"), rated).unwrap();
+    let error_of = |measured: &str, out: &str| -> (f64, serde_json::Value) {
+        let mut args = vec!["compare", "--measured", measured, "--strain-rate", "0.5"];
+        args.extend(["--json", "--out", out]);
+        args.extend(common);
+        let (code, stdout, err) = dem(&dir, &args);
+        assert_eq!(code, 0, "{err}");
+        let r: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        (r["overall_error"].as_f64().unwrap(), r["tests"][0].clone())
+    };
+    let (own, t) = error_of("rated.csv", "own");
+    assert!(own < 1e-6, "at its own rate: error {own}");
+    assert_eq!(t["strain_rate_per_s"].as_f64(), Some(2.0), "{t}");
+    let (other, t) = error_of("run/curve.csv", "other");
+    assert!(
+        other > 1e-4,
+        "run at 0.5 /s against a 2 /s curve: error {other}"
+    );
+    assert!(t.get("strain_rate_per_s").is_none(), "{t}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

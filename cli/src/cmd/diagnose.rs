@@ -19,7 +19,9 @@ use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
 use crate::compare::campaign::{self, CurveTest, Measured};
 use crate::compare::RunSettings;
-use crate::compare::{build_report, model_max_strain, report, run_campaign, run_test, STAGES};
+use crate::compare::{
+    build_report, model_max_strain, report, run_campaign, run_test, settings_for, STAGES,
+};
 use crate::diagnose::{self, Score};
 use crate::error::{CliError, Result};
 use crate::model::Model;
@@ -252,7 +254,7 @@ impl Evaluator<'_> {
                     .map(|k| {
                         let settings = RunSettings {
                             seed: self.settings.seed.wrapping_add(k as u64),
-                            ..self.settings
+                            ..settings_for(t, &self.settings)
                         };
                         run_test(
                             &self.specs[k],

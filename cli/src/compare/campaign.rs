@@ -3,7 +3,8 @@
 //!
 //! A campaign is a CSV file whose rows are curve points, grouped by the `test` column:
 //! required `test,kind,confining_mpa,axial_strain,deviatoric_mpa`, optional
-//! `volumetric_strain`, `lateral_strain`; rows of `kind=twhc` carry `pressure_mpa,
+//! `volumetric_strain`, `lateral_strain` and `strain_rate_per_s` (the test's own loading
+//! rate); rows of `kind=twhc` carry `pressure_mpa,
 //! convergence_mm` instead. Other columns are ignored, so every `curve.csv` is a campaign. A
 //! scalar table has `test,kind,confining_mpa,property,value` instead (Table 1 of the paper is
 //! one). Lines starting with `#` are comments. Values are SI once read.
@@ -68,6 +69,10 @@ pub struct CurveTest {
     pub kind: Kind,
     /// Confining stress, Pa.
     pub confining: f64,
+    /// The test's own axial strain rate, 1/s (column `strain_rate_per_s`), when the campaign
+    /// gives one; the run's `--strain-rate` otherwise. Tests at several rates are what tell a
+    /// rate-dependent strength from a stronger one.
+    pub strain_rate: Option<f64>,
     /// Axial strain (compression positive), strictly increasing.
     pub strain: Vec<f64>,
     /// Deviatoric stress, Pa.
@@ -384,6 +389,9 @@ const DEFORMATION_RANGE: (f64, f64) = ((-1.0f64).next_up(), 1.0f64.next_down());
 const DEFORMATION_ACCEPTED: &str = "a fraction in (-1, 1) (not per cent)";
 /// Stress cells, MPa.
 const STRESS_RANGE: (f64, f64) = (-1e4, 1e4);
+/// A test's own axial strain rate: the `--strain-rate` bound, with zero left out.
+const RATE_RANGE: (f64, f64) = (1e-6, 1e3);
+const RATE_ACCEPTED: &str = "1/s in [1e-6, 1000]";
 const STRESS_ACCEPTED: &str = "MPa in [-10000, 10000]";
 
 /// A test being gathered from its rows.
@@ -461,6 +469,7 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
     let (c_ea, c_q) = (cols.get("axial_strain"), cols.get("deviatoric_mpa"));
     let (c_el, c_ev) = (cols.get("lateral_strain"), cols.get("volumetric_strain"));
     let (c_p, c_conv) = (cols.get("pressure_mpa"), cols.get("convergence_mm"));
+    let c_rate = cols.get("strain_rate_per_s");
 
     let mut tests: Vec<Building> = Vec::new();
     let mut by_name: HashMap<String, usize> = HashMap::new();
@@ -539,6 +548,7 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
                         name: name.to_string(),
                         kind,
                         confining,
+                        strain_rate: cells.optional(c_rate, RATE_RANGE, RATE_ACCEPTED)?,
                         strain: Vec::new(),
                         q: Vec::new(),
                         lateral: Some(Vec::new()),
@@ -613,6 +623,19 @@ pub fn read_from(input: impl Read, file: &str) -> Result<Vec<Measured>> {
                     .push(cells.number(cc, (-1e3, 1e3), "mm in [-1000, 1000]")? * 1e-3);
             }
             Measured::Curve(t) => {
+                let rate = cells.optional(c_rate, RATE_RANGE, RATE_ACCEPTED)?;
+                if rate != t.strain_rate {
+                    let show = |r: Option<f64>| r.map_or("none".to_string(), |r| format!("{r} /s"));
+                    return Err(cells.err(
+                        c_rate.unwrap_or(c_kind),
+                        format!(
+                            "test {name:?} changes strain rate from {} (line {}) to {}: one rate per test",
+                            show(t.strain_rate),
+                            t.origin.line,
+                            show(rate)
+                        ),
+                    ));
+                }
                 let why = "needed by triaxial and uniaxial rows";
                 let ce = c_ea.ok_or_else(|| cells.missing("axial_strain", why))?;
                 let cq = c_q.ok_or_else(|| cells.missing("deviatoric_mpa", why))?;
@@ -721,6 +744,34 @@ mod tests {
         (0..n)
             .map(|i| format!("{name},triaxial,2,{},{}\n", i as f64 * 1e-3, i as f64))
             .collect()
+    }
+
+    #[test]
+    fn a_test_may_carry_its_own_strain_rate_one_per_test() {
+        let head = "test,kind,confining_mpa,axial_strain,deviatoric_mpa,strain_rate_per_s\n";
+        let at = |name: &str, rate: &str| -> String {
+            (0..5)
+                .map(|i| format!("{name},triaxial,2,{},{},{rate}\n", i as f64 * 1e-3, i))
+                .collect()
+        };
+        let m = read(&format!("{head}{}{}", at("fast", "2"), at("plain", ""))).unwrap();
+        let rate = |k: usize| match &m[k] {
+            Measured::Curve(t) => t.strain_rate,
+            _ => panic!(),
+        };
+        assert_eq!((rate(0), rate(1)), (Some(2.0), None));
+        let mut mixed = format!("{head}{}", at("t", "2"));
+        mixed.push_str("t,triaxial,2,0.01,9,0.5\n");
+        let e = message(&mixed);
+        assert!(
+            e.contains("m.csv:7: column 6 (strain_rate_per_s)") && e.contains("one rate per test"),
+            "{e}"
+        );
+        let e = message(&format!("{head}{}", at("t", "0")));
+        assert!(
+            e.contains("strain_rate_per_s") && e.contains("[1e-6, 1000]"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -234,6 +234,14 @@ pub struct RunSettings {
     pub seed: u64,
 }
 
+/// The settings a curve test runs with: its own strain rate, when the campaign gives one.
+pub fn settings_for(t: &CurveTest, s: &RunSettings) -> RunSettings {
+    RunSettings {
+        strain_rate: t.strain_rate.unwrap_or(s.strain_rate),
+        ..*s
+    }
+}
+
 /// Runs one compression test single-threaded (tests run in parallel with each other), at
 /// `confining` Pa up to `max_strain`, with or without the post-peak stop rules.
 pub fn run_test(
@@ -297,15 +305,20 @@ pub fn run_campaign(
         )));
     }
     // The runs each test needs: none for a table of bulk density alone.
-    let plan: Vec<Option<(f64, f64, bool)>> = measured
+    let plan: Vec<Option<(f64, f64, bool, RunSettings)>> = measured
         .iter()
         .map(|m| match m {
-            Measured::Curve(t) => Some((t.confining, model_max_strain(t), false)),
+            Measured::Curve(t) => Some((
+                t.confining,
+                model_max_strain(t),
+                false,
+                settings_for(t, settings),
+            )),
             Measured::Scalar(t) => t
                 .properties
                 .iter()
                 .any(|p| p.0 != Property::BulkDensity)
-                .then_some((t.confining, max_strain, true)),
+                .then_some((t.confining, max_strain, true, *settings)),
             Measured::Twhc(_) => None,
         })
         .collect();
@@ -318,10 +331,10 @@ pub fn run_campaign(
     let results: Vec<TriaxialResult> = pool.install(|| {
         runs.par_iter()
             .map(|&(i, k)| {
-                let (confining, strain, post_peak_stop) = plan[i].expect("planned");
+                let (confining, strain, post_peak_stop, mine) = plan[i].expect("planned");
                 let s = RunSettings {
-                    seed: settings.seed.wrapping_add(k as u64),
-                    ..*settings
+                    seed: mine.seed.wrapping_add(k as u64),
+                    ..mine
                 };
                 run_test(&specs[k], model, &s, confining, strain, post_peak_stop)
             })

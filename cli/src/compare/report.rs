@@ -60,6 +60,9 @@ pub struct TestReport {
     pub form: String,
     /// Confining stress, MPa.
     pub confining_mpa: f64,
+    /// The test's own strain rate, 1/s, when the campaign gives one (else the run's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strain_rate_per_s: Option<f64>,
     /// `file:line` of the test's first row.
     pub source: String,
     /// Curve points compared (on the loading envelope).
@@ -136,6 +139,7 @@ pub fn curve_test(t: &CurveTest, c: &CurveComparison, plot: Option<String>) -> T
         kind: t.kind.name().into(),
         form: "curve".into(),
         confining_mpa: t.confining / 1e6,
+        strain_rate_per_s: t.strain_rate,
         source: format!("{}:{}", t.origin.file, t.origin.line),
         points: t.strain.len(),
         off_envelope: t.off_envelope,
@@ -190,6 +194,7 @@ pub fn scalar_test(t: &ScalarTest, model: impl Fn(Property) -> f64) -> TestRepor
         kind: t.kind.name().into(),
         form: "scalar".into(),
         confining_mpa: t.confining / 1e6,
+        strain_rate_per_s: None,
         source: format!("{}:{}", t.origin.file, t.origin.line),
         points: 0,
         off_envelope: 0,
