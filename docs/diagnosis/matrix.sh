@@ -1,8 +1,9 @@
 #!/bin/sh
 # The confusion matrix of docs/diagnosis.md: hidden-effect campaigns on three sets of packing
 # seeds, one diagnosis each (two at a time, one thread each, each packing its own four
-# replica specimens, seeds 1 to 4), tabulated by matrix.py. About 6 minutes per campaign per
-# core; 21 campaigns took 65 minutes on 2 cores (2026-12-16). SETS=101 runs one packing set only;
+# replica specimens, seeds 1 to 4), tabulated by matrix.py. About 7 minutes per campaign per
+# core; 21 campaigns take about 75 minutes on 2 cores (65 with one refit step, 2026-12-16).
+# SETS=101 runs one packing set only;
 # DIAGNOSE_FLAGS adds flags to every diagnosis (for example --candidates ...).
 #   sh docs/diagnosis/matrix.sh [OUT]        (default OUT: /tmp/dem-diagnosis-matrix)
 set -eu
