@@ -7,7 +7,7 @@
 //! a value out of range, a single-test campaign, replicas out of range or with a specimen
 //! file) is refused with exit code 2 before any folder is made; a diagnosis on two replicas
 //! and two threads, and the same on one thread killed with SIGKILL and resumed, give the same
-//! bytes.
+//! bytes; tests that carry their own strain rate are run at it.
 //!
 //! Which effect ranks first on the other hidden-effect campaigns is measured, not asserted,
 //! in docs/diagnosis.md (the confusion matrix): it is not yet reliable for them.
@@ -355,5 +355,52 @@ fn stop_after_scores_a_model_on_its_own_curves_as_exact_and_the_baseline_fit_imp
     );
     assert!(fitted < 0.5 * start, "calibration {start} -> {fitted}");
     assert!(d.join("baseline/baseline.toml").exists());
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A campaign whose tests carry their own strain rates (column `strain_rate_per_s`): the
+/// model's own runs at 1 MPa and 0.5 /s and at 2 MPa and 2 /s are scored as fitting exactly,
+/// since diagnose runs each test at its rate; the same curves without the column are run at
+/// `--strain-rate 0.5` and the 2 /s one misses.
+#[test]
+fn each_test_is_run_at_its_own_strain_rate() {
+    let d = scratch("own-rate");
+    let (mut rated, mut plain) = (String::new(), String::new());
+    for (c, rate) in [("1", "0.5"), ("2", "2")] {
+        let out = d.join(format!("made-{c}"));
+        ok(
+            bin()
+                .args(["triaxial", "--confining", c, "--strain-rate", rate])
+                .args(["--max-strain", "0.008", "--threads", "1", "--specimen"])
+                .arg(specimen())
+                .arg("--out")
+                .arg(&out)
+                .output()
+                .unwrap(),
+            "triaxial",
+        );
+        let text = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+        for (i, l) in text.lines().enumerate() {
+            if i == 0 && !plain.is_empty() {
+                continue;
+            }
+            let extra = if i == 0 { "strain_rate_per_s" } else { rate };
+            rated.push_str(&format!("{l},{extra}\n"));
+            plain.push_str(&format!("{l}\n"));
+        }
+    }
+    let error_of = |text: &str, name: &str| -> f64 {
+        let file = d.join(format!("{name}.csv"));
+        std::fs::write(&file, text).unwrap();
+        let v = diagnose(&file, &d.join(name), &["--stop-after", "start"]);
+        f(&v["baseline"]["error_start"])
+    };
+    let own = error_of(&rated, "rated");
+    assert!(
+        own < 1e-9,
+        "the model's own curves at their rates scored {own}, not 0"
+    );
+    let other = error_of(&plain, "plain");
+    assert!(other > 1e-4, "the 2 /s curve run at 0.5 /s scored {other}");
     let _ = std::fs::remove_dir_all(&d);
 }
