@@ -680,6 +680,15 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
         })
         .collect();
     let scanned = &first[probes.len() * n..];
+    // One damped Gauss-Newton step from `u` on the tests `fit`, each knob moved at most
+    // REFIT_MAX_STEP and kept in its box: the first refit step and the chord steps alike.
+    let refit_step = |u: &[f64], r: &[Vec<f64>], fit: &[usize]| -> Vec<f64> {
+        let du = diagnose::gauss_newton_step(&jacobian, r, fit, REFIT_DAMPING);
+        u.iter()
+            .zip(&du)
+            .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
+            .collect()
+    };
     // The refits: each scanned model with its base knobs moved by regularised Gauss-Newton
     // steps (REFIT_STEPS) fitted on all tests but the one left out. An effect is judged with
     // the baseline recalibrated around it (else the baseline, which has already absorbed
@@ -701,12 +710,7 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
                     continue;
                 }
                 let r = residual_of(&scanned[j * n..(j + 1) * n]);
-                let du = diagnose::gauss_newton_step(&jacobian, &r, &fit, REFIT_DAMPING);
-                let u: Vec<f64> = u0
-                    .iter()
-                    .zip(&du)
-                    .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
-                    .collect();
+                let u = refit_step(&u0, &r, &fit);
                 let moved: Vec<f64> = u.iter().zip(&u0).map(|(a, b)| a - b).collect();
                 let predicted = diagnose::predicted_error(&jacobian, &r, &fit, &moved);
                 if best.as_ref().is_none_or(|b| predicted < b.0) {
@@ -728,13 +732,7 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
         if step + 1 < REFIT_STEPS {
             for (j, (c, m, k, u)) in refits.iter().enumerate() {
                 let fit: Vec<usize> = (0..n).filter(|i| i != k).collect();
-                let r = residual_of(&runs[j * n..(j + 1) * n]);
-                let du = diagnose::gauss_newton_step(&jacobian, &r, &fit, REFIT_DAMPING);
-                let u: Vec<f64> = u
-                    .iter()
-                    .zip(&du)
-                    .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
-                    .collect();
+                let u = refit_step(u, &residual_of(&runs[j * n..(j + 1) * n]), &fit);
                 next.push((*c, calibrate::model_at(&base_knobs, m, &u)?, *k, u));
             }
         }
