@@ -297,6 +297,24 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
     }
 }
 
+/// The preset's own triaxial curve (curve.csv) at `confining` MPa and `rate` /s on the
+/// specimen diagnose runs on, to 0.8 % axial strain: a measurement the model fits exactly.
+fn own_curve(dir: &Path, confining: &str, rate: &str) -> String {
+    let out = dir.join(format!("made-{confining}-{rate}"));
+    ok(
+        bin()
+            .args(["triaxial", "--confining", confining, "--strain-rate", rate])
+            .args(["--max-strain", "0.008", "--threads", "1", "--specimen"])
+            .arg(specimen())
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap(),
+        "triaxial",
+    );
+    std::fs::read_to_string(out.join("curve.csv")).unwrap()
+}
+
 /// `--stop-after`: a campaign made by the model itself (two triaxial runs on the specimen
 /// diagnose runs on, concatenated) is scored as fitting exactly, since the same model, specimen
 /// and seed give the same curve; started from a weaker bond, the baseline's calibration must
@@ -306,19 +324,7 @@ fn stop_after_scores_a_model_on_its_own_curves_as_exact_and_the_baseline_fit_imp
     let d = scratch("stop-after");
     let mut campaign = String::new();
     for c in ["1", "2"] {
-        let out = d.join(format!("made-{c}"));
-        ok(
-            bin()
-                .args(["triaxial", "--confining", c, "--strain-rate", "0.5"])
-                .args(["--max-strain", "0.008", "--threads", "1", "--specimen"])
-                .arg(specimen())
-                .arg("--out")
-                .arg(&out)
-                .output()
-                .unwrap(),
-            "triaxial",
-        );
-        let text = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+        let text = own_curve(&d, c, "0.5");
         let skip = usize::from(!campaign.is_empty());
         for l in text.lines().skip(skip) {
             campaign.push_str(l);
@@ -367,19 +373,7 @@ fn each_test_is_run_at_its_own_strain_rate() {
     let d = scratch("own-rate");
     let (mut rated, mut plain) = (String::new(), String::new());
     for (c, rate) in [("1", "0.5"), ("2", "2")] {
-        let out = d.join(format!("made-{c}"));
-        ok(
-            bin()
-                .args(["triaxial", "--confining", c, "--strain-rate", rate])
-                .args(["--max-strain", "0.008", "--threads", "1", "--specimen"])
-                .arg(specimen())
-                .arg("--out")
-                .arg(&out)
-                .output()
-                .unwrap(),
-            "triaxial",
-        );
-        let text = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+        let text = own_curve(&d, c, rate);
         for (i, l) in text.lines().enumerate() {
             if i == 0 && !plain.is_empty() {
                 continue;
