@@ -4,10 +4,10 @@
 //! A campaign is a CSV file whose rows are curve points, grouped by the `test` column:
 //! required `test,kind,confining_mpa,axial_strain,deviatoric_mpa`, optional
 //! `volumetric_strain`, `lateral_strain` and `strain_rate_per_s` (the test's own loading
-//! rate); rows of `kind=twhc` carry `pressure_mpa,
-//! convergence_mm` instead. Other columns are ignored, so every `curve.csv` is a campaign. A
-//! scalar table has `test,kind,confining_mpa,property,value` instead (Table 1 of the paper is
-//! one). Lines starting with `#` are comments. Values are SI once read.
+//! rate); rows of `kind=twhc` carry `pressure_mpa, convergence_mm` instead. Other columns are
+//! ignored, so every `curve.csv` is a campaign. A scalar table has
+//! `test,kind,confining_mpa,property,value` instead (Table 1 of the paper is one). Lines
+//! starting with `#` are comments. Values are SI once read.
 //!
 //! Unload-reload loops are handled by keeping the loading envelope: a point counts only when
 //! its axial strain exceeds that of every point kept before it in the same test.
@@ -389,10 +389,10 @@ const DEFORMATION_RANGE: (f64, f64) = ((-1.0f64).next_up(), 1.0f64.next_down());
 const DEFORMATION_ACCEPTED: &str = "a fraction in (-1, 1) (not per cent)";
 /// Stress cells, MPa.
 const STRESS_RANGE: (f64, f64) = (-1e4, 1e4);
-/// A test's own axial strain rate: the `--strain-rate` bound, with zero left out.
+const STRESS_ACCEPTED: &str = "MPa in [-10000, 10000]";
+/// A test's own axial strain rate, 1/s: the `--strain-rate` bound, with zero left out.
 const RATE_RANGE: (f64, f64) = (1e-6, 1e3);
 const RATE_ACCEPTED: &str = "1/s in [1e-6, 1000]";
-const STRESS_ACCEPTED: &str = "MPa in [-10000, 10000]";
 
 /// A test being gathered from its rows.
 struct Building {
