@@ -252,14 +252,10 @@ impl Evaluator<'_> {
                 let curves: Vec<Vec<_>> = (0..self.specs.len())
                     .into_par_iter()
                     .map(|k| {
-                        let settings = RunSettings {
-                            seed: self.settings.seed.wrapping_add(k as u64),
-                            ..settings_for(t, &self.settings)
-                        };
                         run_test(
                             &self.specs[k],
                             m,
-                            &settings,
+                            &settings_for(t, &self.settings).replica(k),
                             t.confining,
                             model_max_strain(t),
                             false,

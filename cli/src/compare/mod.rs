@@ -234,6 +234,17 @@ pub struct RunSettings {
     pub seed: u64,
 }
 
+impl RunSettings {
+    /// The settings of replica `k` (0 is these): the seed plus `k`, as its packing's, so
+    /// each replica draws its own per-bond values.
+    pub fn replica(&self, k: usize) -> RunSettings {
+        RunSettings {
+            seed: self.seed.wrapping_add(k as u64),
+            ..*self
+        }
+    }
+}
+
 /// The settings a curve test runs with: its own strain rate, when the campaign gives one.
 pub fn settings_for(t: &CurveTest, s: &RunSettings) -> RunSettings {
     RunSettings {
@@ -332,11 +343,14 @@ pub fn run_campaign(
         runs.par_iter()
             .map(|&(i, k)| {
                 let (confining, strain, post_peak_stop, mine) = plan[i].expect("planned");
-                let s = RunSettings {
-                    seed: mine.seed.wrapping_add(k as u64),
-                    ..mine
-                };
-                run_test(&specs[k], model, &s, confining, strain, post_peak_stop)
+                run_test(
+                    &specs[k],
+                    model,
+                    &mine.replica(k),
+                    confining,
+                    strain,
+                    post_peak_stop,
+                )
             })
             .collect::<Result<Vec<_>>>()
     })?;
