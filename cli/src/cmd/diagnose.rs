@@ -3,12 +3,12 @@
 //! fitted to (leave one test out), so that an effect which only adds freedom does not win
 //! (docs/diagnosis.md).
 //!
-//! Each candidate is a handful of models run on every test: the calibrated baseline and its
-//! twin with the peak matched, or an effect at a ladder of values on the baseline, each also
-//! with the peak matched. In each fold a candidate takes its model best on the other tests,
-//! and is scored with it on the test left out: the choice never sees that test. Every model run
-//! is cached by the exact model and test; the cache is the checkpoint, and `dem-cli resume
-//! DIR` replays the whole diagnosis from it to the same bytes.
+//! Each candidate (the calibrated baseline, or one effect at a ladder of values on it) has its
+//! base knobs refitted by Gauss-Newton steps once per fold, on all tests but the one left out.
+//! In each fold a candidate takes its model best on the other tests, and is scored with it on
+//! the test left out: the choice never sees that test. Every model run is cached by the exact
+//! model and test; the cache is the checkpoint, and `dem-cli resume DIR` replays the whole
+//! diagnosis from it to the same bytes.
 
 use crate::args::{
     create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
