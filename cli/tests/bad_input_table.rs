@@ -56,6 +56,36 @@ fn with_file(name: &str, file: &str, bytes: &[u8]) -> PathBuf {
 // ---- Flags ----
 
 #[test]
+fn f18_cycles_out_of_order_or_range() {
+    let nine: Vec<String> = (1..=9).map(|k| format!("{}", 0.002 * k as f64)).collect();
+    let mut many = vec!["uniaxial"];
+    for c in &nine {
+        many.extend(["--cycle", c.as_str()]);
+    }
+    for (a, m) in [
+        (
+            vec!["uniaxial", "--cycle", "0.01", "--cycle", "0.005"],
+            vec!["--cycle", "0.005", "(0.01, 0.05)"],
+        ),
+        (
+            vec!["uniaxial", "--cycle", "0.0005"],
+            vec!["--cycle", "0.0005", "above --unload-by"],
+        ),
+        (
+            vec!["uniaxial", "--cycle", "0.2", "--max-strain", "0.05"],
+            vec!["--cycle", "0.2", "below --max-strain"],
+        ),
+        (
+            vec!["uniaxial", "--cycle", "0.01", "--unload-by", "0.0001"],
+            vec!["--unload-by", "0.0001", "3 x --output-every"],
+        ),
+        (many, vec!["--cycle", "9 cycles", "at most 8"]),
+    ] {
+        rejects(&a, &m);
+    }
+}
+
+#[test]
 fn f05_stress_in_pascals_instead_of_mpa() {
     rejects(
         &["triaxial", "--confining", "2000000"],

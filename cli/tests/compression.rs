@@ -2,7 +2,7 @@
 //! determinism across thread counts.
 
 use dem_cli::genesis::{self, PackConfig, DEFAULT_SIGMA0};
-use dem_cli::lab::triaxial::{self, summarise, CurvePoint, TriaxialConfig};
+use dem_cli::lab::triaxial::{self, cycles, summarise, CurvePoint, Cycles, TriaxialConfig};
 use dem_cli::model::Model;
 use dem_cli::output::csv::triaxial_curve;
 use dem_cli::specimen::Specimen;
@@ -50,6 +50,7 @@ fn config(confining_mpa: f64, threads: usize, strain_rate: f64) -> TriaxialConfi
         threads,
         seed: 1,
         snapshots: 0,
+        cycles: Default::default(),
     }
 }
 
@@ -156,5 +157,102 @@ fn regression_stop_rule_ignores_noise_at_the_start_of_confined_loading() {
         s.strain_at_peak > 1e-3,
         "strain at peak {}",
         s.strain_at_peak
+    );
+}
+
+/// A test of `model` at `rate` with unload-reload cycles at `at`, each backing off `by`.
+fn run_cycles(
+    model: &Model,
+    confining_mpa: f64,
+    rate: f64,
+    at: &[f64],
+    by: f64,
+    max: f64,
+) -> Vec<CurvePoint> {
+    let mut c = Cycles {
+        unload_by: by,
+        ..Cycles::default()
+    };
+    c.at[..at.len()].copy_from_slice(at);
+    c.count = at.len();
+    let cfg = TriaxialConfig {
+        max_strain: max,
+        cycles: c,
+        ..config(confining_mpa, 1, rate)
+    };
+    triaxial::run::<f64>(specimen(), model, &cfg, |_, _, _| {})
+        .unwrap()
+        .curve
+}
+
+/// q on the first (loading) branch at axial strain `e`, interpolated.
+fn loading_q(curve: &[CurvePoint], e: f64) -> f64 {
+    let k = curve.iter().position(|p| p.axial_strain >= e).unwrap();
+    let (a, b) = (&curve[k - 1], &curve[k]);
+    let f = (e - a.axial_strain) / (b.axial_strain - a.axial_strain);
+    a.q() + f * (b.q() - a.q())
+}
+
+/// Bonds that cannot break make an elastic specimen (every contact of the packing is bonded,
+/// and the bonds carry the shear that would make the contacts slip): it unloads down its
+/// loading line and comes back to where it turned, so the cycle's secant modulus is the
+/// loading secant modulus over the same strains, and the loop closes. Quasi-statically, that
+/// is: at a reversal the local damping's force changes sign, and at 2 /s the unloading
+/// modulus of 300 disks came out 19 % low, at 0.5 /s 2 % and at 0.125 /s 0.4 %
+/// (docs/triaxial.md), so this test runs at 0.25 /s.
+#[test]
+fn an_unbreakable_specimen_unloads_down_its_loading_line() {
+    let mut m = Model::preset("sandstone-10").unwrap();
+    m.pb_ten = 1e3;
+    m.pb_coh = 1e3;
+    let curve = run_cycles(&m, 2.0, 0.25, &[0.003], 0.0015, 0.004);
+    let c = cycles(&curve);
+    assert_eq!(c.len(), 1, "one cycle: {c:?}");
+    let c = c[0];
+    let loading = (c.start_q - loading_q(&curve, c.end_axial_strain))
+        / (c.start_axial_strain - c.end_axial_strain);
+    let ratio = c.unloading_modulus / loading;
+    assert!(
+        (ratio - 1.0).abs() < 0.05,
+        "unloading {} MPa against loading {} MPa over the same strains",
+        c.unloading_modulus / 1e6,
+        loading / 1e6
+    );
+    assert!(
+        (c.return_q - c.start_q).abs() < 0.03 * c.start_q,
+        "back at the turning strain q is {} MPa, {} MPa when it turned",
+        c.return_q / 1e6,
+        c.start_q / 1e6
+    );
+    // After the cycle the loading goes on from where it turned.
+    assert!(curve.last().unwrap().axial_strain >= 0.004);
+}
+
+/// Damage is what the unloading modulus measures: past the peak, with bonds broken, the
+/// specimen unloads along a softer line than before any bond broke.
+#[test]
+fn broken_bonds_lower_the_unloading_modulus() {
+    let m = Model::preset("sandstone-10").unwrap();
+    let curve = run_cycles(&m, 1.0, 0.5, &[0.002, 0.015], 0.001, 0.017);
+    let s = summarise(&curve);
+    let c = cycles(&curve);
+    assert_eq!(c.len(), 2, "two cycles: {c:?}");
+    assert!(
+        c[1].start_axial_strain > s.strain_at_peak,
+        "the second cycle must be past the peak"
+    );
+    let last = curve.last().unwrap();
+    assert!(
+        c[0].unloading_modulus > 0.9 * s.youngs_modulus,
+        "before damage the unloading modulus {} MPa is the loading one, {} MPa",
+        c[0].unloading_modulus / 1e6,
+        s.youngs_modulus / 1e6
+    );
+    assert!(
+        c[1].unloading_modulus < 0.8 * c[0].unloading_modulus,
+        "past the peak ({} bonds broken) {} MPa against {} MPa before",
+        last.broken_tension + last.broken_shear,
+        c[1].unloading_modulus / 1e6,
+        c[0].unloading_modulus / 1e6
     );
 }

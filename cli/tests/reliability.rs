@@ -189,6 +189,25 @@ fn a_run_with_effects_killed_with_sigkill_resumes_to_the_same_bytes() {
     );
 }
 
+#[test]
+fn a_run_with_unload_reload_cycles_killed_with_sigkill_resumes_to_the_same_bytes() {
+    // The driver's cycle state (which cycle, which branch, the platens' direction) must come
+    // back with the checkpoint, or a resumed run repeats or skips a cycle.
+    killed_run_resumes_to_the_same_bytes(
+        "sigkill-cycles",
+        &[
+            "--cycle",
+            "0.002",
+            "--cycle",
+            "0.004",
+            "--cycle",
+            "0.006",
+            "--unload-by",
+            "0.001",
+        ],
+    );
+}
+
 fn killed_run_resumes_to_the_same_bytes(name: &str, extra: &[&str]) {
     let d = scratch(name);
     let (whole, killed) = (d.join("whole"), d.join("killed"));
@@ -228,7 +247,7 @@ fn killed_run_resumes_to_the_same_bytes(name: &str, extra: &[&str]) {
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("resuming uniaxial"));
     assert_same_run(&whole, &killed, &["wall_seconds"]);
-    if !extra.is_empty() {
+    if extra.contains(&"softening=2") {
         let summary = std::fs::read_to_string(killed.join("summary.json")).unwrap();
         assert!(summary.contains("\"softening\": 2.0"), "{summary}");
     }

@@ -239,6 +239,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             threads: 1,
             seed: a.run.seed,
             snapshots: 0,
+            cycles: Default::default(),
         },
         controls: Controls {
             dt_safety: a.control.dt_safety,

@@ -9,7 +9,8 @@ use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
-    summarise, Controls, DriverState, Event, Test, TriaxialConfig, TriaxialResult,
+    cycles, summarise, Controls, Cycles, DriverState, Event, Test, TriaxialConfig, TriaxialResult,
+    MAX_CYCLES,
 };
 use crate::model::Model;
 use crate::output::{atomic, csv};
@@ -50,6 +51,13 @@ pub struct TestArgs {
     /// Particle snapshots (VTK .vtp with a .pvd series) over the loading.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub snapshots: usize,
+    /// An unload-reload cycle starting at this axial strain (fraction); repeat for more, in
+    /// increasing order (at most 8). The unloading modulus shows damage.
+    #[arg(long = "cycle", value_name = "STRAIN")]
+    pub cycle: Vec<f64>,
+    /// Axial strain (fraction) each cycle's unloading backs off by.
+    #[arg(long, value_name = "STRAIN", default_value_t = 1e-3)]
+    pub unload_by: f64,
     /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -62,6 +70,54 @@ pub struct TestArgs {
     /// Checkpoints and the time step's safety factor.
     #[command(flatten)]
     pub control: ControlArgs,
+}
+
+impl TestArgs {
+    /// The validated unload-reload cycles.
+    pub fn cycles(&self) -> Result<Cycles> {
+        let mut c = Cycles {
+            unload_by: self.unload_by,
+            ..Cycles::default()
+        };
+        if self.cycle.is_empty() {
+            return Ok(c);
+        }
+        if self.cycle.len() > MAX_CYCLES {
+            return Err(CliError::bad(
+                "--cycle",
+                format!("{} cycles", self.cycle.len()),
+                &format!("at most {MAX_CYCLES}"),
+            ));
+        }
+        let lowest = 3.0 * self.output_every;
+        if !(self.unload_by >= lowest && self.unload_by <= 0.05) {
+            return Err(CliError::bad(
+                "--unload-by",
+                self.unload_by,
+                &format!(
+                    "[{}, 0.05] (3 x --output-every, so each branch has points)",
+                    format!("{lowest:.9}").trim_end_matches('0')
+                ),
+            ));
+        }
+        let mut last = self.unload_by;
+        for &at in &self.cycle {
+            if !(at > last && at < self.max_strain) {
+                return Err(CliError::bad(
+                    "--cycle",
+                    at,
+                    &format!(
+                        "({last}, {}): above --unload-by {} and the cycle before, below --max-strain",
+                        self.max_strain, self.unload_by
+                    ),
+                ));
+            }
+            c.at[c.count] = at;
+            c.count += 1;
+            last = at;
+        }
+        Ok(c)
+    }
 }
 
 /// Flags of `dem-cli triaxial`.
@@ -95,9 +151,29 @@ pub struct Summary {
     pub residual_deviatoric_mpa: f64,
     /// Axial strain rate, 1/s.
     pub strain_rate_per_s: f64,
+    /// The unload-reload cycles (`--cycle`), in order; absent without them.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cycles: Vec<CycleRecord>,
     /// The run's bookkeeping and model.
     #[serde(flatten)]
     pub run: RunRecord,
+}
+
+/// One unload-reload cycle in `summary.json`.
+#[derive(Serialize)]
+pub struct CycleRecord {
+    /// Axial strain where the unloading began.
+    pub start_axial_strain: f64,
+    /// Deviatoric stress there, MPa.
+    pub start_deviatoric_mpa: f64,
+    /// Axial strain where the unloading ended.
+    pub end_axial_strain: f64,
+    /// Deviatoric stress there, MPa.
+    pub end_deviatoric_mpa: f64,
+    /// Secant modulus of the unloading branch, MPa: below the first cycle's by the damage done.
+    pub unloading_modulus_mpa: f64,
+    /// Deviatoric stress when the reloading is back at the start strain, MPa.
+    pub return_deviatoric_mpa: f64,
 }
 
 /// What every lab test's `summary.json` records about its run: size, steps, how it ended,
@@ -241,6 +317,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
     if a.snapshots > 1000 {
         return Err(CliError::bad("--snapshots", a.snapshots, "0 to 1000"));
     }
+    let cycles = a.cycles()?;
     a.run.validate()?;
     a.control.validate()?;
     let model = a.model.resolve()?;
@@ -263,6 +340,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             threads: a.run.threads,
             seed: a.run.seed,
             snapshots: a.snapshots,
+            cycles,
         },
         controls: Controls {
             dt_safety: a.control.dt_safety,
@@ -425,6 +503,17 @@ fn summary(
         poisson_ratio: s.poisson_ratio,
         residual_deviatoric_mpa: s.residual_q / 1e6,
         strain_rate_per_s: job.cfg.strain_rate,
+        cycles: cycles(&result.curve)
+            .iter()
+            .map(|c| CycleRecord {
+                start_axial_strain: c.start_axial_strain,
+                start_deviatoric_mpa: c.start_q / 1e6,
+                end_axial_strain: c.end_axial_strain,
+                end_deviatoric_mpa: c.end_q / 1e6,
+                unloading_modulus_mpa: c.unloading_modulus / 1e6,
+                return_deviatoric_mpa: c.return_q / 1e6,
+            })
+            .collect(),
         run: RunRecord::new(
             facts,
             spec,
@@ -450,6 +539,18 @@ fn print_summary(dir: &Path, job: &Job, summary: &Summary) -> Result<()> {
             "{name} at {confining} MPa confining: peak q {:.3} MPa at axial strain {:.4}; E {:.0} MPa, nu {:.3}; residual q {:.3} MPa",
             summary.peak_deviatoric_mpa, summary.axial_strain_at_peak, summary.youngs_modulus_mpa, summary.poisson_ratio, summary.residual_deviatoric_mpa
         );
+        for (k, c) in summary.cycles.iter().enumerate() {
+            println!(
+                "cycle {}: unloaded at axial strain {:.4} (q {:.3} MPa) to {:.4} (q {:.3} MPa): unloading modulus {:.0} MPa; back at q {:.3} MPa",
+                k + 1,
+                c.start_axial_strain,
+                c.start_deviatoric_mpa,
+                c.end_axial_strain,
+                c.end_deviatoric_mpa,
+                c.unloading_modulus_mpa,
+                c.return_deviatoric_mpa
+            );
+        }
         println!(
             "{} disks, {} bonds, {} steps, {:.1} s on {} thread(s), {}; stopped: {}",
             summary.run.particles,

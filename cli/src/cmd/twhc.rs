@@ -342,6 +342,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
                 threads: a.run.threads,
                 seed: a.run.seed,
                 snapshots: 0,
+                cycles: Default::default(),
             },
             Controls {
                 dt_safety: a.control.dt_safety,

@@ -271,6 +271,7 @@ pub fn run_test(
         threads: 1,
         seed: s.seed,
         snapshots: 0,
+        cycles: Default::default(),
     };
     let quiet = |_: f64, _: f64, _: f64| {};
     match s.precision {

@@ -44,7 +44,40 @@ pub struct TriaxialConfig {
     pub seed: u64,
     /// Particle snapshots to take during loading (0 = none).
     pub snapshots: usize,
+    /// Unload-reload cycles (none by default).
+    #[serde(default)]
+    pub cycles: Cycles,
 }
+
+/// Most unload-reload cycles one test takes.
+pub const MAX_CYCLES: usize = 8;
+
+/// Unload-reload cycles of a compression test, strain-controlled as on a stiff servo frame:
+/// at each axial strain of `at` (increasing) the platens reverse, back off by `unload_by` of
+/// axial strain, and reload to where they turned, after which the monotonic loading goes on.
+/// The unloading modulus is what tells damage (bonds broken or yielded, whose stiffness is
+/// gone) from a strength change, which a monotonic curve cannot.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Cycles {
+    /// Axial strains (fractions) at which unloading starts; the first `count` are used.
+    pub at: [f64; MAX_CYCLES],
+    /// Cycles.
+    pub count: usize,
+    /// Axial strain (fraction) each unloading backs off by.
+    pub unload_by: f64,
+}
+
+impl Cycles {
+    /// The cycles' start strains.
+    pub fn starts(&self) -> &[f64] {
+        &self.at[..self.count]
+    }
+}
+
+/// Platen reversal time at a cycle, as axial strain at full speed: short beside a cycle, long
+/// enough that the reversal sends no stress wave worth the name (rho c 2v is 0.1 MPa at an
+/// abrupt reversal at 0.5 /s, 1 % of a typical peak).
+pub const REVERSAL_STRAIN: f64 = 2.5e-5;
 
 /// Seating stress of a UCS test's consolidation, Pa.
 pub const SEATING_STRESS: f64 = 0.05e6;
@@ -172,6 +205,64 @@ pub fn summarise(curve: &[CurvePoint]) -> CurveSummary {
         .sum::<f64>()
         / tail as f64;
     s
+}
+
+/// One unload-reload cycle of a curve, read from the curve itself.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CycleSummary {
+    /// Axial strain where the unloading began.
+    pub start_axial_strain: f64,
+    /// q there, Pa.
+    pub start_q: f64,
+    /// Axial strain where the unloading ended (the branch's smallest).
+    pub end_axial_strain: f64,
+    /// q there, Pa.
+    pub end_q: f64,
+    /// Secant modulus of the unloading branch, (start q - end q) / (start - end strain), Pa.
+    pub unloading_modulus: f64,
+    /// q when the reloading is back at the start strain, Pa: below `start_q` by what the
+    /// cycle cost (hysteresis and damage done on the way).
+    pub return_q: f64,
+}
+
+/// The unload-reload cycles of a curve: each turn of the axial strain from rising to falling
+/// begins one, and it ends where the reloading is back at the strain it turned at.
+pub fn cycles(curve: &[CurvePoint]) -> Vec<CycleSummary> {
+    let mut out = Vec::new();
+    let e = |k: usize| curve[k].axial_strain;
+    let mut i = 1;
+    while i + 1 < curve.len() {
+        if e(i + 1) < e(i) && e(i) >= e(i - 1) {
+            let mut j = i;
+            while j + 1 < curve.len() && e(j + 1) < e(j) {
+                j += 1;
+            }
+            let mut k = j;
+            while k + 1 < curve.len() && e(k) < e(i) {
+                k += 1;
+            }
+            // Where the reloading passes the start strain, between two points.
+            let return_q = if k > j && e(k) >= e(i) && e(k) > e(k - 1) {
+                let f = (e(i) - e(k - 1)) / (e(k) - e(k - 1));
+                curve[k - 1].q() + f * (curve[k].q() - curve[k - 1].q())
+            } else {
+                curve[k].q()
+            };
+            let (a, b) = (&curve[i], &curve[j]);
+            let de = a.axial_strain - b.axial_strain;
+            out.push(CycleSummary {
+                start_axial_strain: a.axial_strain,
+                start_q: a.q(),
+                end_axial_strain: b.axial_strain,
+                end_q: b.q(),
+                unloading_modulus: if de > 0.0 { (a.q() - b.q()) / de } else { 0.0 },
+                return_q,
+            });
+            i = k;
+        }
+        i += 1;
+    }
+    out
 }
 
 /// Lateral strain from the disks of the middle half (in height) of the specimen: the slope of
@@ -428,6 +519,20 @@ enum Phase {
     },
     /// Platens moving.
     Loading,
+    /// Platens backing off in cycle `index` (0-based), from axial strain `from`.
+    Unloading {
+        /// Cycle.
+        index: usize,
+        /// Axial strain where the cycle began.
+        from: f64,
+    },
+    /// Platens reloading in cycle `index` back to axial strain `to`.
+    Reloading {
+        /// Cycle.
+        index: usize,
+        /// Axial strain where the cycle began (and ends).
+        to: f64,
+    },
     /// A stop rule ended the run.
     Done(Stop),
     /// The stability check failed (the message says where and why).
@@ -457,6 +562,16 @@ pub struct DriverState {
     work: f64,
     /// Step of the last passed stability check.
     checked_step: u64,
+    /// Cycles begun so far.
+    #[serde(default)]
+    cycles_begun: usize,
+    /// The platens' direction factor: 1 loading, -1 unloading, in between while reversing.
+    #[serde(default = "one")]
+    direction: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 /// What a tick reports.
@@ -479,6 +594,7 @@ pub struct Test<R: Real, E: Effect<R> = ()> {
     platen_v: f64,
     dt: f64,
     ramp_steps: f64,
+    reversal_steps: f64,
     steps_per_point: u64,
     snap_every: f64,
     unconfined: bool,
@@ -530,6 +646,8 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             energy0,
             work: 0.0,
             checked_step: 0,
+            cycles_begun: 0,
+            direction: 1.0,
         };
         Ok(Self::assemble(w, spec, model, cfg, controls, st))
     }
@@ -584,6 +702,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             platen_v,
             dt,
             ramp_steps: (2.0 * RAMP_STRAIN / (cfg.strain_rate * dt)).max(1.0),
+            reversal_steps: (2.0 * REVERSAL_STRAIN / (cfg.strain_rate * dt)).max(1.0),
             steps_per_point: ((cfg.output_every / (cfg.strain_rate * dt)).ceil() as u64).max(1),
             snap_every: if cfg.snapshots > 0 {
                 cfg.max_strain / cfg.snapshots as f64
@@ -635,7 +754,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
                 iterations,
                 settled,
             } => self.consolidate(iterations, settled),
-            Phase::Loading => self.load(events),
+            Phase::Loading | Phase::Unloading { .. } | Phase::Reloading { .. } => self.load(events),
             Phase::Done(_) => Ok(()),
             Phase::Unstable(m) => Err(CliError::Unstable(m)),
         }
@@ -725,6 +844,17 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         // through the specimen that a quasi-static test must not see.
         let ramp =
             ((self.w.steps() - self.st.consolidation_steps) as f64 / self.ramp_steps).min(1.0);
+        // A reversal is a ramp too: the direction factor moves at most 2 / reversal_steps.
+        let target = match self.st.phase {
+            Phase::Unloading { .. } => -1.0,
+            _ => 1.0,
+        };
+        if self.st.direction != target {
+            let d = 2.0 / self.reversal_steps;
+            self.st.direction =
+                (self.st.direction + (target - self.st.direction).clamp(-d, d)).clamp(-1.0, 1.0);
+        }
+        let ramp = ramp * self.st.direction;
         let w = &mut self.w;
         w.walls_mut()[BOTTOM].vel = inward::<R>(BOTTOM, self.platen_v * ramp);
         w.walls_mut()[TOP].vel = inward::<R>(TOP, self.platen_v * ramp);
@@ -796,6 +926,31 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         };
         self.st.curve.push(p);
         events(Event::Point(ea, self.cfg.max_strain, p.q()));
+        // A cycle's branches are not the envelope: they set no peak and stop nothing.
+        match self.st.phase {
+            Phase::Unloading { index, from } => {
+                if ea <= from - self.cfg.cycles.unload_by {
+                    self.st.phase = Phase::Reloading { index, to: from };
+                }
+                return Ok(None);
+            }
+            Phase::Reloading { to, .. } => {
+                if ea >= to {
+                    self.st.phase = Phase::Loading;
+                }
+                return Ok(None);
+            }
+            _ => {}
+        }
+        if let Some(&at) = self.cfg.cycles.starts().get(self.st.cycles_begun) {
+            if ea >= at {
+                self.st.phase = Phase::Unloading {
+                    index: self.st.cycles_begun,
+                    from: ea,
+                };
+                self.st.cycles_begun += 1;
+            }
+        }
         if p.q() > self.st.peak_q {
             self.st.peak_q = p.q();
             self.st.peak_strain = ea;
