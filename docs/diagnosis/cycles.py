@@ -15,7 +15,8 @@ modulus, and for the q where each cycle began; and the same for the replicas' ow
 
     python3 docs/diagnosis/cycles.py DIR [--cycle 0.006,0.008,0.009] [--unload-by 0.003]
 
-Uses target/release/dem-cli (build it first); about 40 s per campaign on 2 cores.
+Uses target/release/dem-cli (build it first); about 2 minutes for the 21 campaigns of a matrix on
+2 cores.
 """
 import argparse
 import csv
