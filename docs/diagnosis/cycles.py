@@ -19,7 +19,6 @@ Uses target/release/dem-cli (build it first); about 2 minutes for the 21 campaig
 2 cores.
 """
 import argparse
-import csv
 import json
 import math
 import os
@@ -47,21 +46,11 @@ def write_model(path, base, effects):
             f.write(f"{k} = {v}\n")
 
 
-def cycles_of(path):
-    """(start q, unloading secant modulus) of each cycle of a curve.csv."""
-    rows = list(csv.DictReader(open(path)))
-    e = [float(r["axial_strain"]) for r in rows]
-    q = [float(r["deviatoric_mpa"]) for r in rows]
-    out, i = [], 1
-    while i < len(e) - 1:
-        if e[i + 1] < e[i] and e[i] >= e[i - 1]:
-            j = i
-            while j + 1 < len(e) and e[j + 1] < e[j]:
-                j += 1
-            out.append((q[i], (q[i] - q[j]) / (e[i] - e[j])))
-            i = j
-        i += 1
-    return out
+def cycles_of(run):
+    """(start q MPa, unloading secant modulus MPa) of each cycle, from the run's summary.json."""
+    with open(os.path.join(run, "summary.json")) as f:
+        return [(c["start_deviatoric_mpa"], c["unloading_modulus_mpa"])
+                for c in json.load(f).get("cycles", [])]
 
 
 def main():
@@ -102,7 +91,7 @@ def main():
         for pr in PRESSURES:
             for k, s in enumerate(specs):
                 out = os.path.join(work, "runs", m, pr, str(k))
-                if os.path.exists(os.path.join(out, "curve.csv")):
+                if os.path.exists(os.path.join(out, "summary.json")):
                     continue
                 cmd = [BIN, "triaxial", "--confining", pr, "--model", os.path.join(work, m + ".toml"),
                        "--specimen", s, "--strain-rate", "0.5", "--max-strain", "0.012",
@@ -122,7 +111,7 @@ def main():
         """Per (pressure, cycle): mean start q, mean modulus, relative standard error of it."""
         r = {}
         for pr in PRESSURES:
-            per = [cycles_of(os.path.join(work, "runs", m, pr, str(k), "curve.csv"))
+            per = [cycles_of(os.path.join(work, "runs", m, pr, str(k)))
                    for k in range(REPLICAS)]
             for c in range(min(len(x) for x in per)):
                 qs = [x[c][0] for x in per]
