@@ -2,7 +2,8 @@
 //!
 //! Every piece of physics in the kernel is written once against [`Real`]; the precision is a
 //! type parameter chosen by the caller. Math goes through `libm` so the kernel behaves the same
-//! with and without `std` (and on targets that have no float library at all).
+//! with and without `std` (and on targets that have no float library at all); the square root
+//! alone is the compiler's own under `std`, which IEEE 754 makes bit-identical to libm's.
 
 use core::fmt::Debug;
 use core::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
@@ -193,7 +194,15 @@ macro_rules! impl_real {
             }
             #[inline(always)]
             fn sqrt(self) -> Self {
-                $sqrt(self)
+                // libm's x86 square root is an inline `sqrtsd` in the legacy SSE encoding: in a
+                // build with AVX enabled (`-C target-cpu=native`) every call pays an SSE/AVX
+                // transition, and the peer benchmark ran 7x slower in f64 (benches/README.md).
+                // The compiler's own square root has neither problem, and is also correctly
+                // rounded, so the bits do not change.
+                #[cfg(feature = "std")]
+                return <$t>::sqrt(self);
+                #[cfg(not(feature = "std"))]
+                return $sqrt(self);
             }
             #[inline(always)]
             fn abs(self) -> Self {
