@@ -1,6 +1,7 @@
 //! Property tests of the kernel over arbitrary small assemblies: contact forces are equal and
 //! opposite, linear momentum is conserved without walls and damping, nothing turns non-finite
-//! at a stable time step, and a world restored from its state steps to the same bits.
+//! at a stable time step, a world restored from its state steps to the same bits, and the
+//! square root the kernel uses with `std` gives libm's bits (the one a no_std build uses).
 
 use dem_core::measure;
 use dem_core::prelude::*;
@@ -199,4 +200,20 @@ fn restore_refuses_an_inconsistent_state() {
     let mut small = W::new(WorldConfig::new(1.0, 0.0), w.law, 1, 4).unwrap();
     let e = small.restore(&s).unwrap_err();
     assert!(matches!(e, dem_core::RestoreError::Capacity(_)), "{e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4096, .. ProptestConfig::default() })]
+
+    /// Guards the promise that a device build (libm) and a std build (the compiler's square
+    /// root) compute the same contacts: both must be the correctly rounded root.
+    #[test]
+    fn the_square_root_gives_the_same_bits_with_and_without_std(
+        b64 in 0u64..0x7ff0_0000_0000_0000u64,
+        b32 in 0u32..0x7f80_0000u32,
+    ) {
+        let (x, y) = (f64::from_bits(b64), f32::from_bits(b32));
+        prop_assert_eq!(<f64 as Real>::sqrt(x).to_bits(), libm::sqrt(x).to_bits());
+        prop_assert_eq!(<f32 as Real>::sqrt(y).to_bits(), libm::sqrtf(y).to_bits());
+    }
 }
