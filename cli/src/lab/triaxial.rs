@@ -208,7 +208,7 @@ pub fn summarise(curve: &[CurvePoint]) -> CurveSummary {
 }
 
 /// One unload-reload cycle of a curve, read from the curve itself.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CycleSummary {
     /// Axial strain where the unloading began.
     pub start_axial_strain: f64,
@@ -519,17 +519,13 @@ enum Phase {
     },
     /// Platens moving.
     Loading,
-    /// Platens backing off in cycle `index` (0-based), from axial strain `from`.
+    /// Platens backing off from axial strain `from` (which cycle: `cycles_begun` - 1).
     Unloading {
-        /// Cycle.
-        index: usize,
         /// Axial strain where the cycle began.
         from: f64,
     },
-    /// Platens reloading in cycle `index` back to axial strain `to`.
+    /// Platens reloading back to axial strain `to`.
     Reloading {
-        /// Cycle.
-        index: usize,
         /// Axial strain where the cycle began (and ends).
         to: f64,
     },
@@ -928,13 +924,13 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         events(Event::Point(ea, self.cfg.max_strain, p.q()));
         // A cycle's branches are not the envelope: they set no peak and stop nothing.
         match self.st.phase {
-            Phase::Unloading { index, from } => {
+            Phase::Unloading { from } => {
                 if ea <= from - self.cfg.cycles.unload_by {
-                    self.st.phase = Phase::Reloading { index, to: from };
+                    self.st.phase = Phase::Reloading { to: from };
                 }
                 return Ok(None);
             }
-            Phase::Reloading { to, .. } => {
+            Phase::Reloading { to } => {
                 if ea >= to {
                     self.st.phase = Phase::Loading;
                 }
@@ -944,10 +940,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         }
         if let Some(&at) = self.cfg.cycles.starts().get(self.st.cycles_begun) {
             if ea >= at {
-                self.st.phase = Phase::Unloading {
-                    index: self.st.cycles_begun,
-                    from: ea,
-                };
+                self.st.phase = Phase::Unloading { from: ea };
                 self.st.cycles_begun += 1;
             }
         }
