@@ -25,6 +25,8 @@ use std::time::Instant;
 /// 25 -> 12.5 -> 6.25 MPa/s changed the elastic convergence by +0.1 % and +0.1 %, the failure
 /// pressure by -29 % and then 0 %: the damage before failure needs the time).
 pub const DEFAULT_PRESSURE_RATE: f64 = 12.5;
+/// Default pressure between curve points, MPa.
+pub const DEFAULT_OUTPUT_EVERY: f64 = 0.25;
 /// Default confining stress of the plate, MPa: at 1 MPa shear bands through the whole plate
 /// hide the breakouts of the coarse specimens.
 pub const DEFAULT_PLATE_CONFINING: f64 = 3.0;
@@ -66,7 +68,7 @@ pub struct TwhcArgs {
     #[arg(long, value_name = "S", default_value_t = 0.2)]
     pub hold_time: f64,
     /// Pressure between curve points, MPa (annulus; during a hold, the same time).
-    #[arg(long, value_name = "MPA", default_value_t = 0.25)]
+    #[arg(long, value_name = "MPA", default_value_t = DEFAULT_OUTPUT_EVERY)]
     pub output_every: f64,
     /// Confining stress sigma3 of the plate's servo side walls, MPa (plate; default 3).
     #[arg(long, value_name = "MPA")]

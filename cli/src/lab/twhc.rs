@@ -1146,6 +1146,33 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
     }
 }
 
+/// Runs a TWHC test on an annulus to its end, quietly and on the calling thread (comparisons
+/// run many at once), in the precision named `precision` with the model's effects.
+pub fn run_annulus(
+    spec: &Specimen,
+    model: &Model,
+    cfg: &TwhcConfig,
+    precision: &str,
+) -> Result<TwhcResult> {
+    struct Go<'a> {
+        spec: &'a Specimen,
+        model: &'a Model,
+        cfg: &'a TwhcConfig,
+    }
+    impl<R: Real> WithLaw<R> for Go<'_> {
+        type Out = Result<TwhcResult>;
+        fn run<E: EffectSet<R>>(self) -> Self::Out {
+            let mut t = Annulus::<R, E>::new(self.spec, self.model, self.cfg)?;
+            let mut quiet = |_: f64, _: f64| {};
+            while !t.done() {
+                t.tick(&mut quiet)?;
+            }
+            Ok(t.result())
+        }
+    }
+    super::with_law(precision, &model.effects, Go { spec, model, cfg })
+}
+
 // ---------------------------------------------------------------------------------------
 // The plate with a hole
 
