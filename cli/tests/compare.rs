@@ -428,15 +428,6 @@ fn missing_empty_binary_nan_per_cent_and_duplicated_columns_are_refused() {
 }
 
 #[test]
-fn twhc_rows_are_read_but_not_yet_compared() {
-    let mut text = String::from("test,kind,confining_mpa,pressure_mpa,convergence_mm\n");
-    for i in 0..6 {
-        text.push_str(&format!("hole,twhc,5,{i},{}\n", 0.01 * i as f64));
-    }
-    rejects("twhc", &text, &["bad.csv:2", "twhc", "not supported yet"]);
-}
-
-#[test]
 fn a_file_of_a_million_rows_streams() {
     use std::io::Write;
     let dir = scratch("big");

@@ -329,7 +329,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
         best: None,
     });
     let error_of = |m: &Model| -> Result<(f64, Vec<Outcome>)> {
-        let outcomes = run_campaign(&measured, &specs, m, &settings, job.max_strain, &pool)?;
+        let outcomes = run_campaign(&measured, &specs, &[], m, &settings, job.max_strain, &pool)?;
         let (rep, _) = build_report(
             &measured,
             &outcomes,

@@ -2,8 +2,10 @@
 
 use crate::args::{output_dir, ModelArgs, RunArgs, SpecimenArgs};
 use crate::cmd::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
+use crate::compare::campaign::Measured;
 use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
+use crate::specimen::Shape;
 use std::path::PathBuf;
 
 /// The campaign and how the model is run through it: the flags `compare` and `calibrate`
@@ -104,8 +106,29 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     let model = a.model.resolve()?;
     // Every file is read and checked before anything runs or any folder is made.
     let measured = campaign::read_all(&c.measured, &c.tests)?;
+    let has_twhc = measured.iter().any(|m| matches!(m, Measured::Twhc(_)));
+    for m in &measured {
+        if let (Measured::Twhc(t), true) = (m, a.specimen.specimen.is_empty()) {
+            // Before any packing; specimen files are checked once loaded.
+            crate::compare::check_twhc(t, a.specimen.rmin, a.specimen.rratio)?;
+        }
+    }
     let dir = output_dir(a.out.as_ref(), "compare")?;
     let specs = a.specimen.replicas(&model, &a.run, a.replicas)?;
+    let solid_tests = measured.iter().any(|m| !matches!(m, Measured::Twhc(_)));
+    if let (true, Some((k, _))) = (
+        solid_tests,
+        specs
+            .iter()
+            .enumerate()
+            .find(|(_, s)| matches!(s.shape, Shape::Annulus { .. })),
+    ) {
+        return Err(CliError::Input(format!(
+            "--specimen {}: an annulus serves TWHC tests only; the campaign's triaxial and \
+             uniaxial tests need a rectangular specimen (a block's middle is cut for the TWHC tests)",
+            a.specimen.specimen[k].display()
+        )));
+    }
     let settings = c.settings(&a.run);
     let pool = crate::args::thread_pool(a.run.threads)?;
     eprintln!(
@@ -114,7 +137,20 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         specs.len(),
         a.run.threads.min((measured.len() * specs.len()).max(1))
     );
-    let outcomes = run_campaign(&measured, &specs, &model, &settings, c.max_strain, &pool)?;
+    let annuli = if has_twhc {
+        crate::compare::twhc::annuli(&a.specimen, &model, &a.run, specs.len())?
+    } else {
+        Vec::new()
+    };
+    let outcomes = run_campaign(
+        &measured,
+        &specs,
+        &annuli,
+        &model,
+        &settings,
+        c.max_strain,
+        &pool,
+    )?;
     let settings_json = serde_json::json!({
         "strain_rate_per_s": c.strain_rate,
         "output_every": c.output_every,
@@ -131,6 +167,11 @@ pub fn run(a: &CompareArgs) -> Result<()> {
             a.specimen.specimen.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         },
         "measured": c.measured.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        "twhc": has_twhc.then(|| serde_json::json!({
+            "outer_mm": crate::compare::twhc::OUTER_MM,
+            "borehole_mm": crate::compare::twhc::BOREHOLE_MM,
+            "pressure_rate_mpa_per_s": crate::cmd::twhc::DEFAULT_PRESSURE_RATE,
+        })),
         "model": model,
     });
     let (rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;

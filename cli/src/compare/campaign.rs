@@ -260,11 +260,20 @@ pub fn read_fingerprinted(
         }
         paths.push(std::path::PathBuf::from(f));
     }
-    read_all(&paths, keep)
+    let measured = read_all(&paths, keep)?;
+    if let Some(Measured::Twhc(t)) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
+        let short = run.trim_start_matches("the ");
+        return Err(CliError::Input(format!(
+            "{}:{}: test {:?} is a twhc test: {short} does not fit TWHC convergence yet \
+             (`dem-cli compare` scores it against a model); leave it out with --test",
+            t.origin.file, t.origin.line, t.name
+        )));
+    }
+    Ok(measured)
 }
 
 /// Reads every measurement file of a comparison: test names unique across the files, only
-/// the tests named in `keep` (all when empty), and no TWHC test (not comparable yet).
+/// the tests named in `keep` (all when empty).
 pub fn read_all(files: &[std::path::PathBuf], keep: &[String]) -> Result<Vec<Measured>> {
     let mut measured: Vec<Measured> = Vec::new();
     let mut names = std::collections::HashSet::new();
@@ -294,13 +303,6 @@ pub fn read_all(files: &[std::path::PathBuf], keep: &[String]) -> Result<Vec<Mea
             }
         }
         measured.retain(|m| keep.iter().any(|t| t == m.name()));
-    }
-    if let Some(Measured::Twhc(t)) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
-        return Err(CliError::Input(format!(
-            "{}:{}: test {:?} is a twhc test: comparing TWHC convergence is not supported yet \
-             (run `dem-cli twhc` and compare its curve.csv by eye for now); leave it out with --test",
-            t.origin.file, t.origin.line, t.name
-        )));
     }
     Ok(measured)
 }

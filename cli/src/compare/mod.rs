@@ -16,13 +16,14 @@
 
 pub mod campaign;
 pub mod report;
+pub mod twhc;
 
 use crate::args::Precision;
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{self, summarise, CurvePoint, TriaxialConfig, TriaxialResult};
 use crate::model::Model;
 use crate::specimen::Specimen;
-use campaign::{CurveTest, Measured, Property};
+use campaign::{CurveTest, Measured, Property, TwhcTest};
 use rayon::prelude::*;
 
 /// Stage names, in curve order.
@@ -294,27 +295,47 @@ pub enum Outcome {
     Curve(TriaxialResult),
     /// The run behind scalar properties (none when only the bulk density is measured).
     Scalar(Option<TriaxialResult>),
+    /// The TWHC runs behind a measured convergence curve: their mean (pressure, convergence), SI.
+    Twhc(Vec<f64>, Vec<f64>),
+}
+
+/// Refuses what a TWHC comparison cannot model, before anything runs: a confining stress
+/// (the 2D annulus is loaded by its external pressure alone) and disks too coarse for the
+/// hole (`rmin`, `rratio` in mm).
+pub fn check_twhc(t: &TwhcTest, rmin: f64, rratio: f64) -> Result<()> {
+    if t.confining != 0.0 {
+        return Err(CliError::Input(format!(
+            "{}:{}: column confining_mpa: {} MPa on twhc test {:?}: the 2D hollow cylinder is \
+             loaded by pressure_mpa alone; accepted 0 or the column left out",
+            t.origin.file,
+            t.origin.line,
+            t.confining / 1e6,
+            t.name
+        )));
+    }
+    twhc::check_resolution(&t.name, rmin, rratio)
 }
 
 /// Runs the model through every measured test on every replica specimen, in parallel on
 /// `pool` (each run on one thread, so the results do not depend on the pool's size), and
 /// gives each test the mean curve over the replicas (replica `k` runs with the seed plus `k`,
 /// as diagnose's runs do; one specimen gives its run unchanged). `max_strain` bounds the runs
-/// behind scalar properties, curves go as far as [`model_max_strain`]. A mean result keeps
+/// behind scalar properties, curves go as far as [`model_max_strain`]. TWHC tests run on
+/// `annuli` ([`twhc::annuli`]; empty when the campaign has none). A mean result keeps
 /// the first replica's bookkeeping (particles, bonds, steps, stop reason).
 pub fn run_campaign(
     measured: &[Measured],
     specs: &[Specimen],
+    annuli: &[Specimen],
     model: &Model,
     settings: &RunSettings,
     max_strain: f64,
     pool: &rayon::ThreadPool,
 ) -> Result<Vec<Outcome>> {
-    if let Some(t) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
-        return Err(CliError::Input(format!(
-            "test {}: comparing TWHC convergence is not supported yet",
-            t.name()
-        )));
+    for m in measured {
+        if let (Measured::Twhc(t), Some(a)) = (m, annuli.first()) {
+            check_twhc(t, a.rmin, a.rratio)?;
+        }
     }
     // The runs each test needs: none for a table of bulk density alone.
     let plan: Vec<Option<(f64, f64, bool, RunSettings)>> = measured
@@ -355,6 +376,30 @@ pub fn run_campaign(
             })
             .collect::<Result<Vec<_>>>()
     })?;
+    let holes: Vec<(usize, usize)> = measured
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| matches!(m, Measured::Twhc(_)))
+        .flat_map(|(i, _)| (0..annuli.len()).map(move |k| (i, k)))
+        .collect();
+    if !holes.is_empty() && annuli.is_empty() {
+        return Err(CliError::Other(
+            "internal: TWHC tests without annuli".into(),
+        ));
+    }
+    let mut hole_runs = pool
+        .install(|| {
+            holes
+                .par_iter()
+                .map(|&(i, k)| match &measured[i] {
+                    Measured::Twhc(t) => twhc::run(t, &annuli[k], model, &settings.replica(k)),
+                    _ => Err(CliError::Other(
+                        "internal: a TWHC run of another test".into(),
+                    )),
+                })
+                .collect::<Result<Vec<_>>>()
+        })?
+        .into_iter();
     let mut results = results.into_iter();
     let mut outcomes = Vec::new();
     for (m, p) in measured.iter().zip(&plan) {
@@ -370,6 +415,11 @@ pub fn run_campaign(
         };
         outcomes.push(match m {
             Measured::Curve(_) => Outcome::Curve(mean.expect("a curve test is run")),
+            Measured::Twhc(_) => {
+                let mine: Vec<_> = hole_runs.by_ref().take(annuli.len()).collect();
+                let (p, c) = twhc::mean_curve(&mine);
+                Outcome::Twhc(p, c)
+            }
             _ => Outcome::Scalar(mean),
         });
     }
@@ -415,6 +465,14 @@ pub fn build_report(
                     (Property::PoissonRatio, Some(s)) => s.poisson_ratio,
                     (Property::ResidualDeviatoric, Some(s)) => s.residual_q,
                 }));
+            }
+            (Measured::Twhc(t), Outcome::Twhc(p, c)) => {
+                let cmp = twhc::compare(t, p, c);
+                let name = plots.then(|| report::plot_name(k, &t.name));
+                if let Some(name) = &name {
+                    svgs.push((name.clone(), report::twhc_svg(t, &cmp, p, c)));
+                }
+                tests.push(report::twhc_test(t, &cmp, name));
             }
             _ => return Err(CliError::Other("internal: outcome of another test".into())),
         }

@@ -2,7 +2,8 @@
 //! test overlaying model and measurement, the stages shaded, so a reader sees where the model
 //! fails.
 
-use super::campaign::{CurveTest, Measured, Property, ScalarTest};
+use super::campaign::{CurveTest, Measured, Property, ScalarTest, TwhcTest};
+use super::twhc::{self, TwhcComparison};
 use super::{CurveComparison, Pair, STAGES};
 use crate::lab::triaxial::CurvePoint;
 use crate::output::plot;
@@ -92,8 +93,13 @@ pub struct TestReport {
     pub poisson_ratio: Option<Pair>,
     /// Model peak strain minus measured, the shift applied from the peak stage on.
     pub peak_shift_strain: Option<f64>,
-    /// Scalar properties compared.
+    /// Scalar properties compared (for a TWHC test: its failure pressure and elastic
+    /// convergence).
     pub properties: Vec<PropertyReport>,
+    /// TWHC: measured points above the largest pressure the model's run reached (its run
+    /// stopped at 1.2 x its failure pressure), compared with its last convergence.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub beyond_model: usize,
     /// The test's SVG in the output folder.
     pub plot: Option<String>,
 }
@@ -122,6 +128,10 @@ pub struct Report {
     pub settings: serde_json::Value,
     /// Remarks a reader needs (unload-reload loops, shifted stages).
     pub notes: Vec<String>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 fn fin(x: f64) -> f64 {
@@ -155,6 +165,7 @@ pub fn curve_test(t: &CurveTest, c: &CurveComparison, plot: Option<String>) -> T
         poisson_ratio: c.poisson,
         peak_shift_strain: Some(fin(c.peak_shift)),
         properties: Vec::new(),
+        beyond_model: 0,
         plot,
     }
 }
@@ -214,6 +225,7 @@ pub fn scalar_test(t: &ScalarTest, model: impl Fn(Property) -> f64) -> TestRepor
         poisson_ratio: pairs[3],
         peak_shift_strain: None,
         properties: props,
+        beyond_model: 0,
         plot: None,
     }
 }
@@ -274,11 +286,23 @@ pub fn assemble(tests: Vec<TestReport>, settings: serde_json::Value) -> Report {
             ));
         }
     }
-    notes.push(
-        "from the peak stage on, the model is read at the measured strain plus the peak-strain \
-         difference (peak_shift_strain), so a stiffness error is not counted again after the peak"
-            .into(),
-    );
+    for t in &tests {
+        if t.beyond_model > 0 {
+            notes.push(format!(
+                "{}: the model's TWHC run stopped below the measured largest pressure (at 1.2 x \
+                 its failure pressure); {} measured point(s) above it are compared with its last \
+                 convergence",
+                t.test, t.beyond_model
+            ));
+        }
+    }
+    if tests.iter().any(|t| t.peak_shift_strain.is_some()) {
+        notes.push(
+            "from the peak stage on, the model is read at the measured strain plus the peak-strain \
+             difference (peak_shift_strain), so a stiffness error is not counted again after the peak"
+                .into(),
+        );
+    }
     Report {
         overall_error: fin(overall),
         tests,
@@ -459,38 +483,8 @@ pub fn curve_svg(t: &CurveTest, c: &CurveComparison, model: &[CurvePoint]) -> St
         axis: plot::Axis::Right,
         dashed: true,
     });
-    // Bands: each stage from its first point to the next stage's first point.
-    let mut bounds: Vec<(usize, f64, f64)> = Vec::new();
-    for (&s, &e) in c.stage_of.iter().zip(&t.strain) {
-        match bounds.last_mut() {
-            Some(b) if b.0 == s => b.2 = e,
-            _ => {
-                if let Some(b) = bounds.last_mut() {
-                    b.2 = e;
-                }
-                bounds.push((s, e, e));
-            }
-        }
-    }
-    let labels: Vec<String> = bounds
-        .iter()
-        .map(|b| {
-            format!(
-                "{} {}",
-                STAGES[b.0],
-                c.stage_errors[b.0].map_or("-".into(), |e| format!("{e:.3}"))
-            )
-        })
-        .collect();
-    let bands: Vec<plot::Band> = bounds
-        .iter()
-        .zip(&labels)
-        .map(|(b, l)| plot::Band {
-            x0: b.1,
-            x1: b.2,
-            label: l,
-        })
-        .collect();
+    let (bounds, labels) = stage_bands(&c.stage_of, &t.strain, &c.stage_errors);
+    let bands = bands_of(&bounds, &labels);
     let title = format!(
         "{} ({} {} MPa): error {:.4}; peak q {} %, strain at peak {} %, E {} %",
         t.name,
@@ -506,6 +500,133 @@ pub fn curve_svg(t: &CurveTest, c: &CurveComparison, model: &[CurvePoint]) -> St
         x_label: "axial strain (-)",
         y_left: "deviatoric stress q (MPa)",
         y_right: Some("model - measured (MPa)"),
+        series: &series,
+        bands: &bands,
+    })
+}
+
+/// Each stage's span along x, from its first point to the next stage's first point, and its
+/// label (name and error).
+fn stage_bands(
+    stage_of: &[usize],
+    xs: &[f64],
+    errors: &[Option<f64>; 5],
+) -> (Vec<(usize, f64, f64)>, Vec<String>) {
+    let mut bounds: Vec<(usize, f64, f64)> = Vec::new();
+    for (&s, &e) in stage_of.iter().zip(xs) {
+        match bounds.last_mut() {
+            Some(b) if b.0 == s => b.2 = e,
+            _ => {
+                if let Some(b) = bounds.last_mut() {
+                    b.2 = e;
+                }
+                bounds.push((s, e, e));
+            }
+        }
+    }
+    let labels = bounds
+        .iter()
+        .map(|b| {
+            format!(
+                "{} {}",
+                STAGES[b.0],
+                errors[b.0].map_or("-".into(), |e| format!("{e:.3}"))
+            )
+        })
+        .collect();
+    (bounds, labels)
+}
+
+fn bands_of<'a>(bounds: &[(usize, f64, f64)], labels: &'a [String]) -> Vec<plot::Band<'a>> {
+    bounds
+        .iter()
+        .zip(labels)
+        .map(|(b, l)| plot::Band {
+            x0: b.1,
+            x1: b.2,
+            label: l,
+        })
+        .collect()
+}
+
+/// The report of a compared TWHC test: its stages, and as properties the failure pressure and
+/// the elastic convergence per MPa (the driver's `summary.json` names).
+pub fn twhc_test(t: &TwhcTest, c: &TwhcComparison, plot: Option<String>) -> TestReport {
+    let prop = |name: &str, p: Pair| PropertyReport {
+        property: name.into(),
+        measured: fin(p.measured),
+        model: fin(p.model),
+        error_pct: p.error_pct,
+    };
+    TestReport {
+        test: t.name.clone(),
+        kind: "twhc".into(),
+        form: "curve".into(),
+        confining_mpa: 0.0,
+        strain_rate_per_s: None,
+        source: format!("{}:{}", t.origin.file, t.origin.line),
+        points: t.pressure.len(),
+        off_envelope: 0,
+        error: fin(c.error),
+        stages: PerStage::from(c.stage_errors.map(|e| e.map(fin))),
+        stage_points: PerStage::from(c.stage_points),
+        peak_strength_error_pct: None,
+        peak_strain_error_pct: None,
+        modulus_error_pct: None,
+        peak_deviatoric_mpa: None,
+        axial_strain_at_peak: None,
+        youngs_modulus_mpa: None,
+        poisson_ratio: None,
+        peak_shift_strain: None,
+        properties: vec![
+            prop("failure_pressure_mpa", c.failure_pressure.scaled(1e-6)),
+            // m/Pa to mm/MPa: 1e3 * 1e6.
+            prop(
+                "elastic_convergence_mm_per_mpa",
+                c.elastic_slope.scaled(1e9),
+            ),
+        ],
+        beyond_model: c.beyond_model,
+        plot,
+    }
+}
+
+/// Measured and model convergence against pressure, the stages shaded.
+pub fn twhc_svg(t: &TwhcTest, c: &TwhcComparison, pressure: &[f64], conv: &[f64]) -> String {
+    let mm = |p: &[f64], v: &[f64]| -> Vec<(f64, f64)> {
+        thin(p.iter().zip(v).map(|(&p, &v)| (p / 1e6, v * 1e3)).collect())
+    };
+    let measured = mm(&t.pressure, &t.convergence);
+    let model = mm(pressure, conv);
+    let series = [
+        plot::Series {
+            label: "measured convergence (mm)",
+            points: &measured,
+            axis: plot::Axis::Left,
+            dashed: false,
+        },
+        plot::Series {
+            label: "model convergence (mm)",
+            points: &model,
+            axis: plot::Axis::Left,
+            dashed: false,
+        },
+    ];
+    let p_mpa: Vec<f64> = t.pressure.iter().map(|p| p / 1e6).collect();
+    let (bounds, labels) = stage_bands(&twhc::stages(t), &p_mpa, &c.stage_errors);
+    let bands = bands_of(&bounds, &labels);
+    let title = format!(
+        "{} (twhc): error {:.4}; failure pressure {} %, elastic convergence {} %",
+        t.name,
+        c.error,
+        pct(c.failure_pressure.error_pct),
+        pct(c.elastic_slope.error_pct)
+    );
+    plot::svg(&plot::Chart {
+        title: &title,
+        x_label: "external pressure (MPa)",
+        y_left: "borehole convergence (mm)",
+        y_right: None,
         series: &series,
         bands: &bands,
     })

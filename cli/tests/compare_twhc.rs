@@ -1,0 +1,174 @@
+//! `dem-cli compare` on TWHC tests, at coarse resolution (Rmin 1.2 mm, about 260 disks in the
+//! annulus): a `dem-cli twhc` curve against the model that made it, against the same specimen
+//! made stiffer and softer (linear elasticity: convergence goes as 1 / E), and the inputs a
+//! TWHC comparison refuses.
+
+mod common;
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// A `dem-cli twhc` run of sandstone-10 at Rmin 1.2 mm, seed 1, made once for every test
+/// here: its folder (curve.csv, specimen.txt).
+fn made() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = common::scratch("compare-twhc", "made");
+        common::ok(
+            common::bin()
+                .args(["twhc", "--rmin", "1.2", "--seed", "1", "--threads", "1"])
+                .args(["--out", "made"])
+                .current_dir(&dir)
+                .output()
+                .unwrap(),
+            "dem-cli twhc",
+        );
+        dir.join("made")
+    })
+}
+
+/// `dem-cli compare --json` of the made curve with `extra` flags; the report.
+fn compare(name: &str, extra: &[&str]) -> Value {
+    let dir = common::scratch("compare-twhc", name);
+    let curve = made().join("curve.csv");
+    let out = common::ok(
+        common::bin()
+            .args(["compare", "--measured", curve.to_str().unwrap(), "--json"])
+            .args(["--out", "cmp", "--threads", "1"])
+            .args(extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap(),
+        name,
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The `error_pct` of property `name` of the report's only test.
+fn property_error(r: &Value, name: &str) -> f64 {
+    r["tests"][0]["properties"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["property"] == name)
+        .unwrap_or_else(|| panic!("no {name} in {r}"))["error_pct"]
+        .as_f64()
+        .unwrap()
+}
+
+/// Regression guard: compare must run the TWHC test exactly as `dem-cli twhc` does (the same
+/// packing recipe, seed, rate and curve interval), so its own curve reads zero in every stage.
+#[test]
+fn a_twhc_curve_compared_with_the_model_that_made_it_reads_zero() {
+    let r = compare("itself", &["--rmin", "1.2", "--seed", "1"]);
+    // Zero but for the decimal round trip of curve.csv (mm printed, read back to metres).
+    let zero = |v: &Value| v.as_f64().is_some_and(|x| x.abs() < 1e-12);
+    assert!(zero(&r["overall_error"]), "{r}");
+    let t = &r["tests"][0];
+    assert_eq!(t["kind"], "twhc");
+    for stage in ["elastic", "pre_peak", "post_peak"] {
+        assert!(zero(&t["stages"][stage]), "{stage}: {t}");
+        assert!(
+            t["stage_points"][stage].as_u64().unwrap() > 0,
+            "{stage}: {t}"
+        );
+    }
+    assert!(t["stages"]["peak"].is_null() && t["stages"]["residual"].is_null());
+    assert!(property_error(&r, "failure_pressure_mpa").abs() < 1e-9);
+}
+
+/// In the elastic range the annulus is a linear elastic body, so on the same specimen all
+/// stiffnesses times k give convergence times 1 / k (Lame: u = p f(a, b, nu) / E, and the
+/// model's nu is set by the stiffness ratios, which do not change): the elastic convergence
+/// per MPa reads -20 % at k = 1.25 and +25 % at k = 0.8. The strength is a stress, not a
+/// stiffness, so the failure pressure moves much less (measured: -2.7 % and +5.4 %).
+#[test]
+fn stiffnesses_times_k_give_the_elastic_convergence_over_k() {
+    let spec = made().join("specimen.txt");
+    for (k, want) in [(1.25, -20.0), (0.8, 25.0)] {
+        let e = format!("{}", 1000.0 * k);
+        let r = compare(
+            &format!("stiffer-{k}"),
+            &[
+                "--specimen",
+                spec.to_str().unwrap(),
+                "--set",
+                &format!("emod={e}"),
+                "--set",
+                &format!("pb_emod={e}"),
+            ],
+        );
+        let got = property_error(&r, "elastic_convergence_mm_per_mpa");
+        assert!(
+            (got - want).abs() < 1.0,
+            "k {k}: elastic convergence {got:+.2} %, want {want:+} %"
+        );
+        let pf = property_error(&r, "failure_pressure_mpa");
+        assert!(pf.abs() < 10.0, "k {k}: failure pressure {pf:+.1} %");
+        assert!(r["tests"][0]["stages"]["elastic"].as_f64().unwrap() > 0.0);
+    }
+}
+
+/// Runs dem-cli in a fresh folder and expects exit code 2, an error line naming every one of
+/// `mentions`, and no output folder.
+fn refuses(name: &str, text: &str, args: &[&str], mentions: &[&str]) {
+    let dir = common::scratch("compare-twhc", name);
+    std::fs::write(dir.join("hole.csv"), text).unwrap();
+    let out = common::bin()
+        .args(args)
+        .args(["--measured", "hole.csv", "--out", "result"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+    let line = err.lines().find(|l| l.starts_with("error")).unwrap_or("");
+    for m in mentions {
+        assert!(line.contains(m), "{name}: {m:?} not in {line:?}");
+    }
+    assert!(
+        !dir.join("result").exists(),
+        "{name}: an output folder was made"
+    );
+}
+
+#[test]
+fn a_twhc_comparison_refuses_a_confining_stress_a_coarse_hole_and_calibration() {
+    let rows = |conf: &str| {
+        let mut t = String::from("test,kind,confining_mpa,pressure_mpa,convergence_mm\n");
+        for i in 0..6 {
+            t.push_str(&format!("hole,twhc,{conf},{i},{}\n", 0.01 * i as f64));
+        }
+        t
+    };
+    refuses(
+        "confining",
+        &rows("5"),
+        &["compare", "--rmin", "1.2"],
+        &["hole.csv:2", "confining_mpa", "5 MPa", "pressure_mpa alone"],
+    );
+    refuses(
+        "coarse",
+        &rows("0"),
+        &["compare", "--rmin", "2.0"],
+        &["hole", "15 mm borehole", "--rmin 2", "--rmin 1.41 or finer"],
+    );
+    refuses(
+        "calibrate",
+        &rows("0"),
+        &["calibrate", "--rmin", "1.2"],
+        &[
+            "hole.csv:2",
+            "twhc",
+            "calibration does not fit TWHC",
+            "dem-cli compare",
+        ],
+    );
+    refuses(
+        "diagnose",
+        &rows("0"),
+        &["diagnose", "--rmin", "1.2"],
+        &["hole.csv:2", "twhc", "diagnosis does not fit TWHC"],
+    );
+}
