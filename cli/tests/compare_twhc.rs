@@ -115,6 +115,14 @@ fn stiffnesses_times_k_give_the_elastic_convergence_over_k() {
 fn refuses(name: &str, text: &str, args: &[&str], mentions: &[&str]) {
     let dir = common::scratch("compare-twhc", name);
     std::fs::write(dir.join("hole.csv"), text).unwrap();
+    let tri: String = (0..6)
+        .map(|i| format!("tri,triaxial,2,{},{i}\n", 1e-3 * i as f64))
+        .collect();
+    std::fs::write(
+        dir.join("tri.csv"),
+        format!("test,kind,confining_mpa,axial_strain,deviatoric_mpa\n{tri}"),
+    )
+    .unwrap();
     let out = common::bin()
         .args(args)
         .args(["--measured", "hole.csv", "--out", "result"])
@@ -134,7 +142,8 @@ fn refuses(name: &str, text: &str, args: &[&str], mentions: &[&str]) {
 }
 
 #[test]
-fn a_twhc_comparison_refuses_a_confining_stress_a_coarse_hole_and_calibration() {
+fn a_twhc_comparison_refuses_a_confining_stress_a_coarse_hole_an_annulus_for_triaxial_tests_and_diagnosis(
+) {
     let rows = |conf: &str| {
         let mut t = String::from("test,kind,confining_mpa,pressure_mpa,convergence_mm\n");
         for i in 0..6 {
@@ -148,21 +157,30 @@ fn a_twhc_comparison_refuses_a_confining_stress_a_coarse_hole_and_calibration() 
         &["compare", "--rmin", "1.2"],
         &["hole.csv:2", "confining_mpa", "5 MPa", "pressure_mpa alone"],
     );
+    for cmd in ["compare", "calibrate"] {
+        refuses(
+            &format!("coarse-{cmd}"),
+            &rows("0"),
+            &[cmd, "--rmin", "2.0"],
+            &["hole", "15 mm borehole", "--rmin 2", "--rmin 1.41 or finer"],
+        );
+    }
+    // A triaxial test (tri.csv) beside the TWHC test, and the made annulus as the specimen.
+    let annulus = made().join("specimen.txt");
     refuses(
-        "coarse",
+        "annulus-for-triaxial",
         &rows("0"),
-        &["compare", "--rmin", "2.0"],
-        &["hole", "15 mm borehole", "--rmin 2", "--rmin 1.41 or finer"],
-    );
-    refuses(
-        "calibrate",
-        &rows("0"),
-        &["calibrate", "--rmin", "1.2"],
         &[
-            "hole.csv:2",
-            "twhc",
-            "calibration does not fit TWHC",
-            "dem-cli compare",
+            "compare",
+            "--measured",
+            "tri.csv",
+            "--specimen",
+            annulus.to_str().unwrap(),
+        ],
+        &[
+            "--specimen",
+            "specimen.txt",
+            "an annulus serves TWHC tests only",
         ],
     );
     refuses(
@@ -171,4 +189,53 @@ fn a_twhc_comparison_refuses_a_confining_stress_a_coarse_hole_and_calibration() 
         &["diagnose", "--rmin", "1.2"],
         &["hole.csv:2", "twhc", "diagnosis does not fit TWHC"],
     );
+}
+
+/// Calibration on a TWHC curve: the elastic part of the made curve (up to 3 MPa, before the
+/// first bonds break) from a start a third too stiff. Convergence there goes as 1 / E, so the
+/// error has one minimum, at the emod that made the curve (1000 MPa), and COBYLA must find it.
+#[test]
+fn calibrating_emod_on_an_elastic_twhc_curve_recovers_the_modulus_that_made_it() {
+    let dir = common::scratch("compare-twhc", "calibrate");
+    let text = std::fs::read_to_string(made().join("curve.csv")).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let col = header.split(',').position(|c| c == "pressure_mpa").unwrap();
+    let mut elastic = format!("{header}\n");
+    for l in lines {
+        if l.split(',').nth(col).unwrap().parse::<f64>().unwrap() <= 3.0 {
+            elastic.push_str(&format!("{l}\n"));
+        }
+    }
+    std::fs::write(dir.join("elastic.csv"), elastic).unwrap();
+    let spec = made().join("specimen.txt");
+    let out = common::ok(
+        common::bin()
+            .args(["calibrate", "--measured", "elastic.csv", "--fit", "emod"])
+            .args(["--specimen", spec.to_str().unwrap()])
+            .args([
+                "--set",
+                "emod=1333",
+                "--set",
+                "pb_emod=1333",
+                "--budget",
+                "12",
+            ])
+            .args(["--threads", "1", "--out", "cal", "--json"])
+            .current_dir(&dir)
+            .output()
+            .unwrap(),
+        "dem-cli calibrate",
+    );
+    let r: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (before, after) = (
+        r["error_before"].as_f64().unwrap(),
+        r["error_after"].as_f64().unwrap(),
+    );
+    let emod = r["model"]["emod"].as_f64().unwrap();
+    assert!(
+        (emod - 1000.0).abs() < 30.0,
+        "emod {emod}, before {before}, after {after}"
+    );
+    assert!(after < 0.2 * before, "error {before} -> {after}");
 }

@@ -197,7 +197,16 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         specimens: Vec::new(),
         json: a.json,
     };
-    check_usable(&job.measured()?, &job.knobs)?;
+    let measured = job.measured()?;
+    check_usable(&measured, &job.knobs)?;
+    if a.specimen.specimen.is_empty() {
+        // Before packing: the hole must be resolved at the flags' resolution.
+        for m in &measured {
+            if let Measured::Twhc(t) = m {
+                crate::compare::check_twhc(t, a.specimen.rmin, a.specimen.rratio)?;
+            }
+        }
+    }
     let dir = output_dir(a.out.as_ref(), "calibrate")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
@@ -206,12 +215,9 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted calibration)",
         ));
     }
-    job.specimens = a
-        .specimen
-        .replicas(&start, &a.run, a.replicas)?
-        .iter()
-        .map(|s| s.to_text())
-        .collect();
+    let specs = a.specimen.replicas(&start, &a.run, a.replicas)?;
+    crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;
+    job.specimens = specs.iter().map(|s| s.to_text()).collect();
     create_dir(&dir)?;
     write_replicas(&dir, &job.specimens)?;
     execute(&dir, &job, Vec::new())
@@ -236,7 +242,7 @@ fn check_usable(measured: &[Measured], knobs: &[Knob]) -> Result<()> {
     let usable = measured.iter().any(|m| match m {
         Measured::Curve(_) => true,
         Measured::Scalar(t) => t.properties.iter().any(|p| p.0 != Property::BulkDensity),
-        Measured::Twhc(_) => false,
+        Measured::Twhc(_) => true,
     });
     if usable {
         return Ok(());
@@ -328,8 +334,26 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
         start_outcomes: None,
         best: None,
     });
+    // TWHC tests run on the middle of each replica (an annulus replica as it is), the same
+    // annuli at every evaluation, as `compare --specimen` with the saved replicas cuts them.
+    let annuli: Vec<Specimen> = if measured.iter().any(|m| matches!(m, Measured::Twhc(_))) {
+        specs
+            .iter()
+            .map(crate::compare::twhc::annulus_of)
+            .collect::<Result<_>>()?
+    } else {
+        Vec::new()
+    };
     let error_of = |m: &Model| -> Result<(f64, Vec<Outcome>)> {
-        let outcomes = run_campaign(&measured, &specs, &[], m, &settings, job.max_strain, &pool)?;
+        let outcomes = run_campaign(
+            &measured,
+            &specs,
+            &annuli,
+            m,
+            &settings,
+            job.max_strain,
+            &pool,
+        )?;
         let (rep, _) = build_report(
             &measured,
             &outcomes,

@@ -5,7 +5,6 @@ use crate::cmd::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::compare::campaign::Measured;
 use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
-use crate::specimen::Shape;
 use std::path::PathBuf;
 
 /// The campaign and how the model is run through it: the flags `compare` and `calibrate`
@@ -115,20 +114,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     }
     let dir = output_dir(a.out.as_ref(), "compare")?;
     let specs = a.specimen.replicas(&model, &a.run, a.replicas)?;
-    let solid_tests = measured.iter().any(|m| !matches!(m, Measured::Twhc(_)));
-    if let (true, Some((k, _))) = (
-        solid_tests,
-        specs
-            .iter()
-            .enumerate()
-            .find(|(_, s)| matches!(s.shape, Shape::Annulus { .. })),
-    ) {
-        return Err(CliError::Input(format!(
-            "--specimen {}: an annulus serves TWHC tests only; the campaign's triaxial and \
-             uniaxial tests need a rectangular specimen (a block's middle is cut for the TWHC tests)",
-            a.specimen.specimen[k].display()
-        )));
-    }
+    crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;
     let settings = c.settings(&a.run);
     let pool = crate::args::thread_pool(a.run.threads)?;
     eprintln!(

@@ -149,7 +149,9 @@ impl Job {
 
     /// The measurement read again (refused if a file changed since the start).
     fn measured(&self) -> Result<Vec<Measured>> {
-        campaign::read_fingerprinted(&self.files, &self.tests, "the diagnosis")
+        let m = campaign::read_fingerprinted(&self.files, &self.tests, "the diagnosis")?;
+        campaign::refuse_twhc(&m, "the diagnosis")?;
+        Ok(m)
     }
 
     fn effects(&self) -> Vec<&'static EffectDoc> {

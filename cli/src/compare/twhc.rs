@@ -10,7 +10,7 @@
 //! window, `pre_peak` on to the measured failure pressure, `post_peak` from there (the hole
 //! closing ever faster); a pressure ramp has no peak or residual stage of its own.
 
-use super::campaign::TwhcTest;
+use super::campaign::{Measured, TwhcTest};
 use super::{interpolate, Pair, RunSettings};
 use crate::args::{RunArgs, SpecimenArgs};
 use crate::cmd::twhc::{DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE};
@@ -19,6 +19,7 @@ use crate::lab::twhc::{annulus_from_block, mean_diameter, run_annulus, TwhcConfi
 use crate::lab::twhc::{FAILURE_FACTOR, MIN_HOLE_DIAMETERS};
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};
+use std::path::PathBuf;
 
 /// Outer diameter of the modelled hollow cylinder, mm (the reference study's specimen).
 pub const OUTER_MM: f64 = 63.5;
@@ -177,6 +178,44 @@ pub fn check_resolution(test: &str, rmin: f64, rratio: f64) -> Result<()> {
     Ok(())
 }
 
+/// The annulus of a TWHC test from a specimen: an annulus as it is, a block's middle cut.
+pub fn annulus_of(s: &Specimen) -> Result<Specimen> {
+    match s.shape {
+        Shape::Annulus { .. } => Ok(s.clone()),
+        Shape::Rectangle { .. } => annulus_from_block(s, OUTER_MM, BOREHOLE_MM),
+    }
+}
+
+/// Checks, before anything runs, that a campaign's specimens suit its tests: an annulus only
+/// when every test is a TWHC test, and for TWHC tests a block big enough to cut one from and
+/// disks fine enough for the hole; `files` names the specimens in errors.
+pub fn check_specimens(measured: &[Measured], specs: &[Specimen], files: &[PathBuf]) -> Result<()> {
+    let name = |k: usize| {
+        files.get(k).map_or("the packed specimen".to_string(), |p| {
+            format!("--specimen {}", p.display())
+        })
+    };
+    let solid_tests = measured.iter().any(|m| !matches!(m, Measured::Twhc(_)));
+    for (k, s) in specs.iter().enumerate() {
+        if solid_tests && matches!(s.shape, Shape::Annulus { .. }) {
+            return Err(CliError::Input(format!(
+                "{}: an annulus serves TWHC tests only; the campaign's triaxial and uniaxial \
+                 tests need a rectangular specimen (its middle is cut for the TWHC tests)",
+                name(k)
+            )));
+        }
+    }
+    for m in measured {
+        if let Measured::Twhc(t) = m {
+            for (k, s) in specs.iter().enumerate() {
+                super::check_twhc(t, s.rmin, s.rratio)?;
+                annulus_of(s).map_err(|e| CliError::Input(format!("{}: {e}", name(k))))?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// The annulus specimens of a comparison's TWHC tests, one per replica, as `dem-cli twhc`
 /// makes them: from each `--specimen` file (an annulus as it is, a block cut), or packed as
 /// a block [`OUTER_MM`] square with the seed plus the replica's index, then cut.
@@ -186,10 +225,7 @@ pub fn annuli(
     run: &RunArgs,
     replicas: usize,
 ) -> Result<Vec<Specimen>> {
-    let cut = |s: Specimen| match s.shape {
-        Shape::Annulus { .. } => Ok(s),
-        Shape::Rectangle { .. } => annulus_from_block(&s, OUTER_MM, BOREHOLE_MM),
-    };
+    let cut = |s: Specimen| annulus_of(&s);
     if !args.specimen.is_empty() {
         return args
             .specimen
