@@ -1,7 +1,8 @@
 //! `dem-cli compare` on TWHC tests, at coarse resolution (Rmin 1.2 mm, about 260 disks in the
 //! annulus): a `dem-cli twhc` curve against the model that made it, against the same specimen
-//! made stiffer and softer (linear elasticity: convergence goes as 1 / E), and the inputs a
-//! TWHC comparison refuses.
+//! made stiffer and softer (linear elasticity: convergence goes as 1 / E), replicas on 1 and 2
+//! threads, calibration of emod on the curve's elastic part, and the inputs a TWHC comparison
+//! refuses.
 
 mod common;
 
@@ -28,14 +29,21 @@ fn made() -> &'static Path {
     })
 }
 
-/// `dem-cli compare --json` of the made curve with `extra` flags; the report.
+/// `dem-cli compare --json --out cmp` of the made curve with `extra` flags (one thread unless
+/// they say otherwise) in folder `compare-twhc-NAME`; the report.
 fn compare(name: &str, extra: &[&str]) -> Value {
     let dir = common::scratch("compare-twhc", name);
     let curve = made().join("curve.csv");
+    let threads: &[&str] = if extra.contains(&"--threads") {
+        &[]
+    } else {
+        &["--threads", "1"]
+    };
     let out = common::ok(
         common::bin()
             .args(["compare", "--measured", curve.to_str().unwrap(), "--json"])
-            .args(["--out", "cmp", "--threads", "1"])
+            .args(["--out", "cmp"])
+            .args(threads)
             .args(extra)
             .current_dir(&dir)
             .output()
@@ -76,6 +84,25 @@ fn a_twhc_curve_compared_with_the_model_that_made_it_reads_zero() {
     }
     assert!(t["stages"]["peak"].is_null() && t["stages"]["residual"].is_null());
     assert!(property_error(&r, "failure_pressure_mpa").abs() < 1e-9);
+}
+
+/// Two replicas (seeds 1 and 2), run one at a time and side by side: the same mean curve,
+/// report and plot, to the byte.
+#[test]
+fn twhc_replicas_give_the_same_report_whatever_the_thread_count() {
+    let run = |t: &str| {
+        let name = format!("replicas-{t}");
+        let r = compare(&name, &["--rmin", "1.2", "--replicas", "2", "--threads", t]);
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("compare-twhc-{name}/cmp"));
+        let svg = std::fs::read(dir.join("01-twhc.svg")).unwrap();
+        (r["tests"].clone(), r["overall_error"].clone(), svg)
+    };
+    let (one, two) = (run("1"), run("2"));
+    assert!(
+        one.1.as_f64().unwrap() > 0.0,
+        "a second packing must differ from the first"
+    );
+    assert_eq!(one, two);
 }
 
 /// In the elastic range the annulus is a linear elastic body, so on the same specimen all
