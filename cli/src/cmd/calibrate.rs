@@ -353,6 +353,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
             &settings,
             job.max_strain,
             &pool,
+            &|| {},
         )?;
         let (rep, _) = build_report(
             &measured,

@@ -128,6 +128,10 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     } else {
         Vec::new()
     };
+    let bar = crate::progress::counter(
+        crate::compare::campaign_runs(&measured, specs.len()),
+        "model runs",
+    );
     let outcomes = run_campaign(
         &measured,
         &specs,
@@ -136,7 +140,9 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         &settings,
         c.max_strain,
         &pool,
+        &|| bar.inc(1),
     )?;
+    bar.finish_and_clear();
     let settings_json = serde_json::json!({
         "strain_rate_per_s": c.strain_rate,
         "output_every": c.output_every,
@@ -157,6 +163,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
             "outer_mm": crate::compare::twhc::OUTER_MM,
             "borehole_mm": crate::compare::twhc::BOREHOLE_MM,
             "pressure_rate_mpa_per_s": crate::cmd::twhc::DEFAULT_PRESSURE_RATE,
+            "particles": annuli.first().map_or(0, |s| s.disks.len()),
         })),
         "model": model,
     });

@@ -935,7 +935,7 @@ fn finish(
     let measured: Vec<Measured> = tests.iter().cloned().map(Measured::Curve).collect();
     let settings = job.settings();
     for (name, m) in [("baseline", &d.baseline), ("best", &best_model)] {
-        let outcomes = run_campaign(&measured, specs, &[], m, &settings, 0.05, pool)?;
+        let outcomes = run_campaign(&measured, specs, &[], m, &settings, 0.05, pool, &|| {})?;
         let (rep, plots) = build_report(
             &measured,
             &outcomes,

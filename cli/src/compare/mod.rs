@@ -322,7 +322,9 @@ pub fn check_twhc(t: &TwhcTest, rmin: f64, rratio: f64) -> Result<()> {
 /// as diagnose's runs do; one specimen gives its run unchanged). `max_strain` bounds the runs
 /// behind scalar properties, curves go as far as [`model_max_strain`]. TWHC tests run on
 /// `annuli` ([`twhc::annuli`]; empty when the campaign has none). A mean result keeps
-/// the first replica's bookkeeping (particles, bonds, steps, stop reason).
+/// the first replica's bookkeeping (particles, bonds, steps, stop reason). `done` is called
+/// as each run ends (from the pool's threads), for a progress display.
+#[allow(clippy::too_many_arguments)]
 pub fn run_campaign(
     measured: &[Measured],
     specs: &[Specimen],
@@ -331,6 +333,7 @@ pub fn run_campaign(
     settings: &RunSettings,
     max_strain: f64,
     pool: &rayon::ThreadPool,
+    done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Outcome>> {
     for m in measured {
         if let (Measured::Twhc(t), Some(a)) = (m, annuli.first()) {
@@ -365,14 +368,16 @@ pub fn run_campaign(
         runs.par_iter()
             .map(|&(i, k)| {
                 let (confining, strain, post_peak_stop, mine) = plan[i].expect("planned");
-                run_test(
+                let r = run_test(
                     &specs[k],
                     model,
                     &mine.replica(k),
                     confining,
                     strain,
                     post_peak_stop,
-                )
+                );
+                done();
+                r
             })
             .collect::<Result<Vec<_>>>()
     })?;
@@ -382,7 +387,7 @@ pub fn run_campaign(
         .filter(|(_, m)| matches!(m, Measured::Twhc(_)))
         .flat_map(|(i, _)| (0..annuli.len()).map(move |k| (i, k)))
         .collect();
-    if !holes.is_empty() && annuli.is_empty() {
+    if annuli.is_empty() && measured.iter().any(|m| matches!(m, Measured::Twhc(_))) {
         return Err(CliError::Other(
             "internal: TWHC tests without annuli".into(),
         ));
@@ -392,7 +397,11 @@ pub fn run_campaign(
             holes
                 .par_iter()
                 .map(|&(i, k)| match &measured[i] {
-                    Measured::Twhc(t) => twhc::run(t, &annuli[k], model, &settings.replica(k)),
+                    Measured::Twhc(t) => {
+                        let r = twhc::run(t, &annuli[k], model, &settings.replica(k));
+                        done();
+                        r
+                    }
                     _ => Err(CliError::Other(
                         "internal: a TWHC run of another test".into(),
                     )),
@@ -424,6 +433,18 @@ pub fn run_campaign(
         });
     }
     Ok(outcomes)
+}
+
+/// How many model runs [`run_campaign`] makes for `measured` on `replicas` specimens.
+pub fn campaign_runs(measured: &[Measured], replicas: usize) -> usize {
+    measured
+        .iter()
+        .filter(|m| match m {
+            Measured::Scalar(t) => t.properties.iter().any(|p| p.0 != Property::BulkDensity),
+            _ => true,
+        })
+        .count()
+        * replicas
 }
 
 /// The mean porosity of the replica specimens (the bulk density the model reports).

@@ -15,7 +15,8 @@ use super::{interpolate, Pair, RunSettings};
 use crate::args::{RunArgs, SpecimenArgs};
 use crate::cmd::twhc::{DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE};
 use crate::error::{CliError, Result};
-use crate::lab::twhc::{annulus_from_block, mean_diameter, run_annulus, TwhcConfig, TwhcPoint};
+use crate::lab::twhc::{annulus_from_block, fit_line, mean_diameter, run_annulus};
+use crate::lab::twhc::{TwhcConfig, TwhcPoint};
 use crate::lab::twhc::{FAILURE_FACTOR, MIN_HOLE_DIAMETERS};
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};
@@ -39,19 +40,6 @@ pub struct CurveOnset {
     pub intercept: f64,
     /// Index of the onset of failure, if the curve reaches it.
     pub failure: Option<usize>,
-}
-
-/// Least squares line through `pts`: `(intercept, slope)`, `None` for fewer than 2 distinct x.
-fn fit_line(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
-    if pts.len() < 2 {
-        return None;
-    }
-    let n = pts.len() as f64;
-    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    (sxx > 0.0).then(|| (my - sxy / sxx * mx, sxy / sxx))
 }
 
 /// The onset of failure on `(pressure, convergence)`, with the fitting window taken from

@@ -641,7 +641,7 @@ pub struct Onset {
 }
 
 /// Least squares line `y = c + s x` through `pts`; `None` for fewer than 2 distinct x.
-fn fit_line(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
+pub(crate) fn fit_line(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
     let n = pts.len() as f64;
     if pts.len() < 2 {
         return None;
