@@ -229,9 +229,12 @@ fn calibrating_emod_on_an_elastic_twhc_curve_recovers_the_modulus_that_made_it()
     let header = lines.next().unwrap();
     let col = header.split(',').position(|c| c == "pressure_mpa").unwrap();
     let mut elastic = format!("{header}\n");
+    let mut top = 0.0f64;
     for l in lines {
-        if l.split(',').nth(col).unwrap().parse::<f64>().unwrap() <= 3.0 {
+        let p: f64 = l.split(',').nth(col).unwrap().parse().unwrap();
+        if p <= 3.0 {
             elastic.push_str(&format!("{l}\n"));
+            top = top.max(p);
         }
     }
     std::fs::write(dir.join("elastic.csv"), elastic).unwrap();
@@ -265,4 +268,22 @@ fn calibrating_emod_on_an_elastic_twhc_curve_recovers_the_modulus_that_made_it()
         "emod {emod}, before {before}, after {after}"
     );
     assert!(after < 0.2 * before, "error {before} -> {after}");
+    // The fitted model's convergence curve, a campaign in its own right.
+    let fitted = std::fs::read_to_string(dir.join("cal/after/01-twhc.csv")).unwrap();
+    assert!(fitted.starts_with("test,kind,pressure_mpa,convergence_mm\n"));
+    let rows: Vec<Vec<f64>> = fitted
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').skip(2).map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // Up to the measured largest pressure, where the run stops.
+    assert!(
+        (rows.last().unwrap()[0] - top).abs() < 1e-3 * top,
+        "{top}: {fitted}"
+    );
+    assert!(
+        rows.windows(2)
+            .all(|w| w[1][0] > w[0][0] && w[1][1] > w[0][1]),
+        "{fitted}"
+    );
 }

@@ -574,11 +574,15 @@ fn finish(
     report::write_folder(&after_dir, &rep_after, &plots, measured)?;
     // The fitted model's curves, for plotting or for checking `triaxial --model` against.
     for (k, (m, o)) in measured.iter().zip(after).enumerate() {
-        if let (Measured::Curve(t), Outcome::Curve(r)) = (m, o) {
-            let name = report::plot_name(k, &t.name).replace(".svg", ".csv");
-            let text = csv::triaxial_curve(&t.name, t.kind.name(), t.confining / 1e6, &r.curve);
-            atomic::write(&after_dir.join(name), text.as_bytes())?;
-        }
+        let text = match (m, o) {
+            (Measured::Curve(t), Outcome::Curve(r)) => {
+                csv::triaxial_curve(&t.name, t.kind.name(), t.confining / 1e6, &r.curve)
+            }
+            (Measured::Twhc(t), Outcome::Twhc(p, c)) => csv::twhc_mean_curve(&t.name, p, c),
+            _ => continue,
+        };
+        let name = report::plot_name(k, m.name()).replace(".svg", ".csv");
+        atomic::write(&after_dir.join(name), text.as_bytes())?;
     }
     atomic::write(&dir.join("model.toml"), after_model.to_toml().as_bytes())?;
     write_journal(dir, job, u0, &st.calls)?;

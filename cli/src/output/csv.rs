@@ -63,6 +63,16 @@ pub fn twhc_curve(test: &str, curve: &[TwhcPoint]) -> String {
     s
 }
 
+/// The CSV text of a mean TWHC curve (replicas averaged: pressure and mean convergence only,
+/// SI in), a campaign `compare` reads like a full one.
+pub fn twhc_mean_curve(test: &str, pressure: &[f64], convergence: &[f64]) -> String {
+    let mut s = String::from("test,kind,pressure_mpa,convergence_mm\n");
+    for (p, c) in pressure.iter().zip(convergence) {
+        let _ = writeln!(s, "{test},twhc,{},{}", p / 1e6, c * 1e3);
+    }
+    s
+}
+
 /// Header of the bond-break record (position relative to the hole's initial centre).
 pub const BREAKS_HEADER: &str = "time_s,pressure_mpa,kind,x_mm,y_mm,radius_mm,angle_deg";
 
