@@ -199,14 +199,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     };
     let measured = job.measured()?;
     check_usable(&measured, &job.knobs)?;
-    if a.specimen.specimen.is_empty() {
-        // Before packing: the hole must be resolved at the flags' resolution.
-        for m in &measured {
-            if let Measured::Twhc(t) = m {
-                crate::compare::check_twhc(t, a.specimen.rmin, a.specimen.rratio)?;
-            }
-        }
-    }
+    crate::compare::twhc::check_flags(&measured, &a.specimen)?;
     let dir = output_dir(a.out.as_ref(), "calibrate")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(

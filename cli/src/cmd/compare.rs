@@ -106,12 +106,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     // Every file is read and checked before anything runs or any folder is made.
     let measured = campaign::read_all(&c.measured, &c.tests)?;
     let has_twhc = measured.iter().any(|m| matches!(m, Measured::Twhc(_)));
-    for m in &measured {
-        if let (Measured::Twhc(t), true) = (m, a.specimen.specimen.is_empty()) {
-            // Before any packing; specimen files are checked once loaded.
-            crate::compare::check_twhc(t, a.specimen.rmin, a.specimen.rratio)?;
-        }
-    }
+    crate::compare::twhc::check_flags(&measured, &a.specimen)?;
     let dir = output_dir(a.out.as_ref(), "compare")?;
     let specs = a.specimen.replicas(&model, &a.run, a.replicas)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;

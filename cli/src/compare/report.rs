@@ -3,7 +3,7 @@
 //! fails.
 
 use super::campaign::{CurveTest, Measured, Property, ScalarTest, TwhcTest};
-use super::twhc::{self, TwhcComparison};
+use super::twhc::TwhcComparison;
 use super::{CurveComparison, Pair, STAGES};
 use crate::lab::triaxial::CurvePoint;
 use crate::output::plot;
@@ -613,7 +613,7 @@ pub fn twhc_svg(t: &TwhcTest, c: &TwhcComparison, pressure: &[f64], conv: &[f64]
         },
     ];
     let p_mpa: Vec<f64> = t.pressure.iter().map(|p| p / 1e6).collect();
-    let (bounds, labels) = stage_bands(&twhc::stages(t), &p_mpa, &c.stage_errors);
+    let (bounds, labels) = stage_bands(&c.stage_of, &p_mpa, &c.stage_errors);
     let bands = bands_of(&bounds, &labels);
     let title = format!(
         "{} (twhc): error {:.4}; failure pressure {} %, elastic convergence {} %",

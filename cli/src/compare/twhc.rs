@@ -72,8 +72,16 @@ pub fn curve_onset(pressure: &[f64], convergence: &[f64], p_ref: f64) -> CurveOn
 
 /// Stage of each measured point in [`super::STAGES`] (0 elastic, 1 pre_peak, 3 post_peak).
 pub fn stages(t: &TwhcTest) -> Vec<usize> {
-    let p_max = t.pressure.iter().cloned().fold(0.0, f64::max);
-    let o = curve_onset(&t.pressure, &t.convergence, p_max);
+    let p_max = largest(&t.pressure);
+    stages_with(t, p_max, &curve_onset(&t.pressure, &t.convergence, p_max))
+}
+
+fn largest(v: &[f64]) -> f64 {
+    v.iter().cloned().fold(0.0, f64::max)
+}
+
+/// [`stages`] from the measured curve's onset `o` and largest pressure `p_max`.
+fn stages_with(t: &TwhcTest, p_max: f64, o: &CurveOnset) -> Vec<usize> {
     let hi = FIT_WINDOW.1 * p_max;
     let pf = o.failure.map_or(f64::INFINITY, |k| t.pressure[k]);
     t.pressure
@@ -96,8 +104,8 @@ pub struct TwhcComparison {
     pub stage_points: [usize; 5],
     /// The same RMS over every point.
     pub error: f64,
-    /// Model convergence at each measured pressure, m.
-    pub model: Vec<f64>,
+    /// Stage of each measured point.
+    pub stage_of: Vec<usize>,
     /// Pressure at the onset of failure, Pa (each curve's largest pressure when it has none).
     pub failure_pressure: Pair,
     /// Elastic convergence per pressure, m/Pa.
@@ -109,9 +117,10 @@ pub struct TwhcComparison {
 
 /// Compares a measured TWHC curve with a model curve (`pressure`, `convergence`, SI).
 pub fn compare(t: &TwhcTest, pressure: &[f64], convergence: &[f64]) -> TwhcComparison {
-    let p_max = t.pressure.iter().cloned().fold(0.0, f64::max);
-    let c_max = t.convergence.iter().cloned().fold(0.0, f64::max);
-    let stage_of = stages(t);
+    let p_max = largest(&t.pressure);
+    let c_max = largest(&t.convergence);
+    let measured = curve_onset(&t.pressure, &t.convergence, p_max);
+    let stage_of = stages_with(t, p_max, &measured);
     let model: Vec<f64> = t
         .pressure
         .iter()
@@ -131,17 +140,13 @@ pub fn compare(t: &TwhcTest, pressure: &[f64], convergence: &[f64]) -> TwhcCompa
     }
     let stage_errors =
         core::array::from_fn(|k| (counts[k] > 0).then(|| (sums[k] / counts[k] as f64).sqrt()));
-    let measured = curve_onset(&t.pressure, &t.convergence, p_max);
     let modelled = curve_onset(pressure, convergence, p_max);
-    let pf = |o: &CurveOnset, p: &[f64]| {
-        o.failure
-            .map_or(p.iter().cloned().fold(0.0, f64::max), |k| p[k])
-    };
+    let pf = |o: &CurveOnset, p: &[f64]| o.failure.map_or(largest(p), |k| p[k]);
     TwhcComparison {
         stage_errors,
         stage_points: counts,
         error: (all / t.pressure.len().max(1) as f64).sqrt(),
-        model,
+        stage_of,
         failure_pressure: Pair::new(pf(&measured, &t.pressure), pf(&modelled, pressure)),
         elastic_slope: Pair::new(measured.slope, modelled.slope),
         beyond_model,
@@ -172,6 +177,21 @@ pub fn annulus_of(s: &Specimen) -> Result<Specimen> {
         Shape::Annulus { .. } => Ok(s.clone()),
         Shape::Rectangle { .. } => annulus_from_block(s, OUTER_MM, BOREHOLE_MM),
     }
+}
+
+/// Checks a campaign's TWHC tests against the specimen flags before anything is packed (a
+/// hole too coarse for `--rmin` is refused before genesis); specimen files are checked once
+/// loaded, by [`check_specimens`].
+pub fn check_flags(measured: &[Measured], args: &SpecimenArgs) -> Result<()> {
+    if !args.specimen.is_empty() {
+        return Ok(());
+    }
+    for m in measured {
+        if let Measured::Twhc(t) = m {
+            super::check_twhc(t, args.rmin, args.rratio)?;
+        }
+    }
+    Ok(())
 }
 
 /// Checks, before anything runs, that a campaign's specimens suit its tests: an annulus only
@@ -246,7 +266,7 @@ pub fn run(
     model: &Model,
     s: &RunSettings,
 ) -> Result<Vec<TwhcPoint>> {
-    let p_max = t.pressure.iter().cloned().fold(0.0, f64::max);
+    let p_max = largest(&t.pressure);
     let cfg = TwhcConfig {
         pressure_rate: DEFAULT_PRESSURE_RATE * 1e6,
         pressure_max: p_max,
