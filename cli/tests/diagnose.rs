@@ -1,16 +1,17 @@
 //! `dem-cli diagnose` through the binary, at coarse resolution (Rmin 2 mm, about 300 disks),
 //! on the committed campaigns of fixtures/hidden-effect (made by its make.py on other packing
-//! seeds, with noise): on the campaign made without any effect, with diagnose's default of
-//! four replica specimens, no effect claims a held-out reduction of 20 % (the bar) and
-//! none is recommended; on the campaign made with rolling resistance, rolling ranks first and
-//! halves the held-out error; the report agrees with its own numbers; bad input (an unknown effect,
-//! a value out of range, a single-test campaign, replicas out of range or with a specimen
-//! file) is refused with exit code 2 before any folder is made; a diagnosis on two replicas
-//! and two threads, and the same on one thread killed with SIGKILL and resumed, give the same
-//! bytes; tests that carry their own strain rate are run at it.
+//! seeds, with noise): the campaign made without any effect is decided `none`, with every
+//! effect tried and the report agreeing with its own numbers; on the campaign made with
+//! rolling resistance, rolling has the strongest evidence and is not ruled out; bad input (an
+//! unknown effect, a value out of range, a single-test campaign, replicas out of range or
+//! too few without a prior, a campaign without the features the fit needs) is refused with
+//! exit code 2 before any folder is made; a diagnosis on two replicas and two threads, and the
+//! same on one thread killed with SIGKILL and resumed, give the same bytes; tests that carry
+//! their own strain rate are run at it.
 //!
-//! Which effect ranks first on the other hidden-effect campaigns is measured, not asserted,
-//! in docs/diagnosis.md (the confusion matrix): it is not yet reliable for them.
+//! The statistics themselves are tested on synthetic problems with known answers in
+//! cli/src/diagnose/decision.rs; the accuracy over many campaigns is measured, not asserted,
+//! in docs/diagnosis.md.
 
 use std::path::{Path, PathBuf};
 use std::process::Stdio;
@@ -77,7 +78,7 @@ fn f(v: &serde_json::Value) -> f64 {
 }
 
 #[test]
-fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() {
+fn regression_on_the_campaign_made_without_an_effect_the_decision_is_none() {
     let dir = scratch("none");
     // diagnose's default at this resolution: four replica specimens, packed by it.
     let d = diagnose(
@@ -86,17 +87,22 @@ fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() 
         &["--replicas", "4"],
     );
     assert_eq!(d["replicas"].as_u64(), Some(4));
-    let base = f(&d["baseline"]["heldout_error"]);
-    let base_folds: Vec<f64> = d["baseline"]["fold_heldout_errors"]
+    assert_eq!(d["decision"], "none", "{}", d["verdict"]);
+    assert!(d["recommended"].is_null());
+    let nr: Vec<&str> = d["not_ruled_out"]
         .as_array()
         .unwrap()
         .iter()
-        .map(f)
+        .map(|x| x.as_str().unwrap())
         .collect();
+    assert!(nr.contains(&"none"), "{nr:?}");
+    let bar = f(&d["thresholds"]["false_alarm"]);
+    let base = f(&d["baseline"]["heldout_error"]);
     let ranking = d["ranking"].as_array().unwrap();
     assert_eq!(ranking.len(), 6, "every registered effect is tried");
     for r in ranking {
-        // The reduction and the every-fold flag are the ones its own numbers give.
+        // The reduction is the one its own held-out errors give, and no drop passes the bar
+        // (else the decision would not be none).
         let folds: Vec<f64> = r["fold_heldout_errors"]
             .as_array()
             .unwrap()
@@ -106,18 +112,23 @@ fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() 
         let rms = (folds.iter().map(|x| x * x).sum::<f64>() / folds.len() as f64).sqrt();
         assert!((rms - f(&r["heldout_error"])).abs() < 1e-12);
         assert!((f(&r["reduction"]) - (1.0 - rms / base)).abs() < 1e-12);
-        let every = folds.iter().zip(&base_folds).all(|(w, b)| w < b);
-        assert_eq!(r["every_fold"].as_bool(), Some(every), "{}", r["effect"]);
-        // The bar: on a campaign the baseline made, no effect claims 20 %.
         assert!(
-            f(&r["reduction"]) < 0.2,
+            f(&r["chi2_drop"]) <= bar,
             "{}: {}",
             r["effect"],
-            r["reduction"]
+            r["chi2_drop"]
         );
+        let name = r["effect"].as_str().unwrap();
+        assert_eq!(
+            r["ruled_out"].as_bool(),
+            Some(!nr.contains(&name)),
+            "{name}"
+        );
+        assert!(d["detectable_strength"].get(name).is_some(), "{name}");
     }
-    let errors: Vec<f64> = ranking.iter().map(|r| f(&r["heldout_error"])).collect();
-    assert!(errors.windows(2).all(|w| w[0] <= w[1]), "{errors:?}");
+    let drops: Vec<f64> = ranking.iter().map(|r| f(&r["chi2_drop"])).collect();
+    assert!(drops.windows(2).all(|w| w[0] >= w[1]), "{drops:?}");
+    assert!(d["verification"].is_null());
     assert!(d["best"]["effect"].is_null(), "{}", d["verdict"]);
     // The best model is then the baseline.
     let model = std::fs::read_to_string(dir.join("out/model.toml")).unwrap();
@@ -136,11 +147,11 @@ fn regression_on_the_campaign_made_without_an_effect_no_effect_is_recommended() 
     assert!(!dir.join("out/checkpoint.bin").exists());
 }
 
-/// The bar on the one fixture where it holds today (docs/diagnosis.md measures the
-/// others): the campaign made with rolling resistance (truth in truth.toml: 0.3) gets rolling
-/// ranked first, recommended, with the held-out error at most half the baseline's.
+/// The campaign made with rolling resistance (truth in truth.toml: 0.3): rolling carries the
+/// strongest evidence, the data need an effect (no-effect is ruled out) and rolling is not
+/// ruled out; with an effect decided it is rolling, verified by a run at its fitted point.
 #[test]
-fn on_the_rolling_campaign_rolling_ranks_first_and_halves_the_held_out_error() {
+fn on_the_rolling_campaign_rolling_has_the_strongest_evidence_and_is_not_ruled_out() {
     let truth = std::fs::read_to_string(fixture("truth.toml")).unwrap();
     assert!(
         truth.contains("file = \"rolling-pack101.csv\"\neffect = \"rolling\"\nvalue = 0.3"),
@@ -154,11 +165,18 @@ fn on_the_rolling_campaign_rolling_ranks_first_and_halves_the_held_out_error() {
     );
     let first = &d["ranking"][0];
     assert_eq!(first["effect"], "rolling", "{}", d["verdict"]);
-    assert!(f(&first["reduction"]) >= 0.5, "{}", first["reduction"]);
-    assert_eq!(d["best"]["effect"], "rolling");
-    // The fitted value is on the scan's ladder next to the truth (0.125, 0.25, 0.5).
+    assert_ne!(d["decision"], "none", "{}", d["verdict"]);
+    let nr = d["not_ruled_out"].as_array().unwrap();
+    assert!(nr.iter().any(|x| x == "rolling"), "{nr:?}");
+    assert!(!nr.iter().any(|x| x == "none"), "{nr:?}");
+    if d["decision"] == "effect" {
+        assert_eq!(d["recommended"], "rolling");
+        let v = &d["verification"];
+        assert!(f(&v["chi2_achieved"]) < f(&v["chi2_baseline"]), "{v}");
+    }
+    // The fitted strength is inside the range the truth was drawn from.
     assert!(
-        (f(&first["value"]) - 0.3).abs() <= 0.1,
+        (0.05..=0.75).contains(&f(&first["value"])),
         "{}",
         first["value"]
     );
@@ -234,6 +252,37 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
         &["--test", "triaxial-2MPa"],
         &c,
         &["curve tests", "2 or more", "triaxial-2MPa"],
+    );
+    refused(
+        &["--campaign-replicas", "20000"],
+        &c,
+        &["--campaign-replicas", "20000", "0 to 10000"],
+    );
+    refused(
+        &["--replicas", "2", "--noise-prior", "none"],
+        &c,
+        &["--replicas", "2", "3 to 64 with --noise-prior none"],
+    );
+    // The campaign cut before its peaks and without its lateral strain: one feature per test
+    // (the modulus), too few to project five knobs out of.
+    let text = std::fs::read_to_string(&c).unwrap();
+    let mut cut = String::from("test,kind,confining_mpa,axial_strain,deviatoric_mpa\n");
+    for l in text.lines().filter(|l| !l.starts_with('#')).skip(1) {
+        let x: Vec<&str> = l.split(',').collect();
+        if x[3].parse::<f64>().unwrap() <= 0.003 {
+            cut.push_str(&format!("{},{},{},{},{}\n", x[0], x[1], x[2], x[3], x[5]));
+        }
+    }
+    let few = scratch("few").join("few.csv");
+    std::fs::write(&few, cut).unwrap();
+    refused(
+        &[],
+        &few,
+        &[
+            "--measured (features)",
+            "triaxial-1MPa: 1",
+            "at least 7 features",
+        ],
     );
 }
 

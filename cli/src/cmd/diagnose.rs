@@ -1,14 +1,12 @@
-//! `dem-cli diagnose`: which physical effect the model lacks. It calibrates the baseline on the
-//! whole campaign, then scores the baseline and every registered effect on tests they were not
-//! fitted to (leave one test out), so that an effect which only adds freedom does not win
-//! (docs/diagnosis.md).
+//! `dem-cli diagnose`: which physical effect the model lacks. The command's flags, its model
+//! runs (cached by the exact model and test: the cache is the checkpoint, and `dem-cli
+//! resume DIR` replays the diagnosis from it to the same bytes) and its outputs; the
+//! statistics live in `crate::diagnose` (docs/diagnosis.md).
 //!
-//! Each candidate (the calibrated baseline, or one effect at a ladder of values on it) has its
-//! base knobs refitted by Gauss-Newton steps once per fold, on all tests but the one left out.
-//! In each fold a candidate takes its model best on the other tests, and is scored with it on
-//! the test left out: the choice never sees that test. Every model run is cached by the exact
-//! model and test; the cache is the checkpoint, and `dem-cli resume DIR` replays the whole
-//! diagnosis from it to the same bytes.
+//! The runs, in order: the starting model, the baseline's COBYLA calibration on the
+//! pointwise curve error, then at the calibrated baseline one run per base knob (the
+//! Jacobian) and two per effect (its signature), all on the same replica packings; at the
+//! end, with an effect decided, one verification run at the fitted point.
 
 use crate::args::{
     create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
@@ -22,17 +20,22 @@ use crate::compare::RunSettings;
 use crate::compare::{
     build_report, model_max_strain, report, run_campaign, run_test, settings_for, STAGES,
 };
+use crate::diagnose::decision::{self, Decision, Problem};
+use crate::diagnose::features::{self, Sampled, Values, FEATURES};
+use crate::diagnose::noise::{self, Slot};
+use crate::diagnose::report as rep;
+use crate::diagnose::signatures::Signature;
 use crate::diagnose::{self, Score};
 use crate::error::{CliError, Result};
 use crate::model::Model;
 use crate::output::atomic;
 use crate::specimen::Specimen;
 use dem_core::law::effects::{EffectDoc, EFFECTS};
+use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -90,6 +93,31 @@ pub struct DiagnoseArgs {
     /// calibrated. diagnose.json then has the `baseline` block so far and `stopped_after`.
     #[arg(long, value_name = "STAGE")]
     pub stop_after: Option<StopAfter>,
+    /// How much the campaign's curves scatter about the expected curve, as the mean of this
+    /// many model specimens of the diagnosis's size (the hidden-effect campaigns are means of
+    /// 4; 0: not at all, a lab specimen of millions of grains).
+    #[arg(long, value_name = "M", default_value_t = DEFAULT_CAMPAIGN_REPLICAS)]
+    pub campaign_replicas: usize,
+    /// The packing scatter's prior: `preset` (measured on the presets, shrunk towards with
+    /// few replicas) or `none` (the replicas alone: needs --replicas 3 or more).
+    #[arg(long, value_name = "PRIOR", default_value = "preset")]
+    pub noise_prior: NoisePrior,
+}
+
+/// Default of `--campaign-replicas`.
+pub const DEFAULT_CAMPAIGN_REPLICAS: usize = 4;
+/// Largest `--campaign-replicas`.
+pub const MAX_CAMPAIGN_REPLICAS: usize = 10_000;
+/// Fewest replicas that estimate the packing scatter without a prior.
+pub const MIN_REPLICAS_WITHOUT_PRIOR: usize = 3;
+
+/// The packing scatter's prior.
+#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum NoisePrior {
+    /// The prior measured on the presets (docs/diagnosis.md).
+    Preset,
+    /// No prior: the replicas alone.
+    None,
 }
 
 /// Where `--stop-after` ends a diagnosis.
@@ -130,6 +158,8 @@ struct Job {
     pack_flags: Option<String>,
     json: bool,
     stop_after: Option<StopAfter>,
+    campaign_replicas: usize,
+    noise_prior: NoisePrior,
 }
 
 impl Job {
@@ -188,15 +218,26 @@ fn curves(measured: Vec<Measured>) -> Result<Vec<CurveTest>> {
                     .collect::<Vec<_>>()
                     .join(", ")
             ),
-            "2 or more: held-out ranking fits on all tests but one and scores the one left out, \
-             so a single test leaves nothing to fit on (for one test use `dem-cli calibrate`)",
+            "2 or more: the held-out errors fit on all tests but one and predict the one left \
+             out, so a single test leaves nothing to fit on (for one test use `dem-cli calibrate`)",
         ));
     }
     Ok(out)
 }
 
-/// One cached model run: the model's key, the test, its score and residual vector.
-type Entry = (u64, usize, Score, Vec<f64>);
+/// What one model run of one test on the replicas gave: the pointwise score of the mean curve
+/// and its residual vector (for the calibration and the reports), the mean curve at the
+/// measured strains, and each replica's features (for the noise).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Run {
+    score: Score,
+    residual: Vec<f64>,
+    mean: Sampled,
+    replicas: Vec<Values>,
+}
+
+/// One cached model run: the model's key, the test, what it gave.
+type Entry = (u64, usize, Run);
 
 /// A model run's cache key: the model's fingerprint and the test's index in the campaign.
 type CacheKey = (u64, usize);
@@ -207,7 +248,9 @@ struct Evaluator<'a> {
     specs: &'a [Specimen],
     settings: RunSettings,
     pool: &'a rayon::ThreadPool,
-    cache: Mutex<BTreeMap<CacheKey, (Score, Vec<f64>)>>,
+    cache: Mutex<BTreeMap<CacheKey, Run>>,
+    /// Which features each measured test defines.
+    masks: Vec<[bool; features::COUNT]>,
     dir: &'a Path,
     job: &'a Job,
     /// Held while the checkpoint is written (chains finish runs concurrently).
@@ -225,13 +268,13 @@ impl Evaluator<'_> {
     }
 
     fn scores_of(&self, pairs: &[(Model, usize)]) -> Result<Vec<Score>> {
-        Ok(self.assess(pairs)?.into_iter().map(|a| a.0).collect())
+        Ok(self.assess(pairs)?.into_iter().map(|a| a.score).collect())
     }
 
-    /// The scores and residuals of `(model, test)` pairs: the cached ones at once, the
-    /// others run in parallel (one thread each, each over the replica specimens), each cached
-    /// and checkpointed as it finishes.
-    fn assess(&self, pairs: &[(Model, usize)]) -> Result<Vec<(Score, Vec<f64>)>> {
+    /// The runs of `(model, test)` pairs: the cached ones at once, the others run in
+    /// parallel (one thread each, each over the replica specimens), each cached and
+    /// checkpointed as it finishes.
+    fn assess(&self, pairs: &[(Model, usize)]) -> Result<Vec<Run>> {
         let keys: Vec<(u64, usize)> = pairs
             .iter()
             .map(|(m, i)| key(m).map(|k| (k, *i)))
@@ -265,8 +308,18 @@ impl Evaluator<'_> {
                         .map(|r| r.curve)
                     })
                     .collect::<Result<_>>()?;
-                let s = diagnose::assess(t, &diagnose::mean_curve(&curves));
-                self.cache.lock().expect("cache").insert(keys[j], s);
+                let mean = diagnose::mean_curve(&curves);
+                let (score, residual) = diagnose::assess(t, &mean);
+                let run = Run {
+                    score,
+                    residual,
+                    mean: features::resample(t, &mean),
+                    replicas: curves
+                        .iter()
+                        .map(|c| features::masked(&features::resample(t, c), &self.masks[*i]))
+                        .collect(),
+                };
+                self.cache.lock().expect("cache").insert(keys[j], run);
                 self.save()?;
                 let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
                 if total > 4 && (d % 10 == 0 || d == total) {
@@ -293,9 +346,7 @@ impl Evaluator<'_> {
 
     fn entries(&self) -> Vec<Entry> {
         let c = self.cache.lock().expect("cache");
-        c.iter()
-            .map(|(&(k, i), (s, r))| (k, i, *s, r.clone()))
-            .collect()
+        c.iter().map(|(&(k, i), r)| (k, i, r.clone())).collect()
     }
 
     fn save(&self) -> Result<()> {
@@ -430,8 +481,18 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         pack_flags: None,
         json: a.json,
         stop_after: a.stop_after,
+        campaign_replicas: a.campaign_replicas,
+        noise_prior: a.noise_prior,
     };
-    curves(job.measured()?)?;
+    if job.campaign_replicas > MAX_CAMPAIGN_REPLICAS {
+        return Err(CliError::bad(
+            "--campaign-replicas",
+            job.campaign_replicas,
+            &format!("0 to {MAX_CAMPAIGN_REPLICAS} (0: the campaign's specimens do not scatter)"),
+        ));
+    }
+    let tests = curves(job.measured()?)?;
+    enough_features(&tests)?;
     let dir = output_dir(a.out.as_ref(), "diagnose")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
@@ -455,6 +516,15 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         .map(|s| s.to_text())
         .collect();
     job.pack_flags = sp.pack_flags(job.specimens.len());
+    if job.noise_prior == NoisePrior::None && job.specimens.len() < MIN_REPLICAS_WITHOUT_PRIOR {
+        return Err(CliError::bad(
+            "--replicas",
+            job.specimens.len(),
+            &format!(
+                "{MIN_REPLICAS_WITHOUT_PRIOR} to {MAX_REPLICAS} with --noise-prior none (the packing scatter is then estimated from the replicas alone; --noise-prior preset works with any count)"
+            ),
+        ));
+    }
     create_dir(&dir)?;
     write_replicas(&dir, &job.specimens)?;
     atomic::write(&dir.join("start.toml"), job.start.to_toml().as_bytes())?;
@@ -474,53 +544,53 @@ pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
     execute(dir, &job, cache)
 }
 
-/// The effect values each candidate is run at, as fractions of the effect's useful maximum
-/// (`useful_max` in its registry entry): a ladder over the useful range, strong values
-/// included.
-pub const SCAN: [f64; 3] = [0.25, 0.5, 1.0];
+/// Refuses a campaign whose tests define too few features to project the base knobs out of.
+fn enough_features(tests: &[CurveTest]) -> Result<()> {
+    let knobs = calibrate::DEFAULT_FIT.len();
+    let per: Vec<(String, usize)> = tests
+        .iter()
+        .map(|t| {
+            let m = features::defined(&features::measured(t));
+            (t.name.clone(), m.iter().filter(|&&x| x).count())
+        })
+        .collect();
+    let total: usize = per.iter().map(|p| p.1).sum();
+    if total < knobs + 2 {
+        return Err(CliError::bad(
+            "--measured (features)",
+            format!(
+                "{total} ({})",
+                per.iter()
+                    .map(|(n, k)| format!("{n}: {k}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            &format!(
+                "at least {} features over the tests: the {knobs} base knobs are projected out of them (a lateral strain column gives Poisson's ratio and the crack-damage pair; a peak inside the window gives the peak, the drop and the residual)",
+                knobs + 2
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Effect strengths of each signature run, as fractions of the useful maximum: two points
+/// show where a response bends (softening's does).
+pub const SIGNATURE_AT: [f64; 2] = [0.5, 1.0];
+/// The signature is extended linearly to this multiple of the useful maximum (or the
+/// effect's largest value, if smaller): strengths just past the useful range can be fitted.
+pub const SIGNATURE_REACH: f64 = 1.5;
 /// The forward-difference step of the Jacobian in the unit box of each base knob (a factor
-/// of 1.3 on a modulus or a strength): large enough to rise above the scatter of a
-/// replica-averaged curve, small enough to stay near linear.
+/// of 1.3 on a modulus or a strength): large enough to rise above what the paired replicas
+/// leave of the scatter, small enough to stay near linear.
 const JACOBIAN_STEP: f64 = 0.05;
-/// Tikhonov damping of the refit step, as a fraction of the mean diagonal of JᵀJ.
-const REFIT_DAMPING: f64 = 0.01;
-/// Largest refit move of one knob in the unit box (a factor of about 3 on a modulus).
-const REFIT_MAX_STEP: f64 = 0.2;
-/// Gauss-Newton steps of each refit. The steps after the first are chord steps: the
-/// baseline's Jacobian again, with the residuals of the previous step's model on the tests
-/// it is fitted to. Each step's model is a point the folds may choose from, so a step that
-/// overshoots (one step from a baseline that had absorbed the effect can go past the truth)
-/// is not forced on the candidate.
-const REFIT_STEPS: usize = 2;
-
-/// What one candidate (or the baseline, `effect` None) scored.
-struct Candidate {
-    effect: Option<&'static EffectDoc>,
-    /// Per fold (the test left out): the model refitted on the other tests, and its score on
-    /// the one left out.
-    folds: Vec<(Model, Score)>,
-    /// The candidate's model on every test: the baseline, or its best scanned point.
-    fitted: Model,
-    heldout: f64,
-    stages: [Option<f64>; 5],
-}
-
-impl Candidate {
-    /// The fitted value.
-    fn value(&self) -> f64 {
-        self.effect
-            .map_or(0.0, |d| self.fitted.get(d.name).unwrap_or(0.0))
-    }
-
-    fn heldout_scores(&self) -> Vec<Score> {
-        self.folds.iter().map(|f| f.1).collect()
-    }
-}
-
-/// The index of the smallest `f(i)` (the first of equals).
-fn argmin(n: usize, f: impl Fn(usize) -> f64) -> usize {
-    (0..n).fold(0, |b, i| if f(i) < f(b) { i } else { b })
-}
+/// Seeds of the bootstrap and of the measurement-noise draws, mixed with `--seed`.
+const BOOTSTRAP_SEED: u64 = 0x0b00_7577;
+const MEASUREMENT_SEED: u64 = 0x5ca1_7e57;
+const CONFUSION_SEED: u64 = 0xc0f0_5e55;
+/// A feature more than this many noise widths off after the best candidate is named as
+/// carrying an unexplained misfit.
+const MISFIT_NAMED: f64 = 2.5;
 
 fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
     let tests = curves(job.measured()?)?;
@@ -532,12 +602,11 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
         specs: &specs,
         settings: job.settings(),
         pool: &pool,
-        cache: Mutex::new(
-            cache
-                .into_iter()
-                .map(|(k, i, s, r)| ((k, i), (s, r)))
-                .collect(),
-        ),
+        cache: Mutex::new(cache.into_iter().map(|(k, i, r)| ((k, i), r)).collect()),
+        masks: tests
+            .iter()
+            .map(|t| features::defined(&features::measured(t)))
+            .collect(),
         dir,
         job,
         saving: Mutex::new(()),
@@ -561,12 +630,19 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
     }
 }
 
+/// The model runs of a diagnosis, before the statistics.
 struct Diagnosis {
     start_error: f64,
     baseline: Model,
     baseline_error: f64,
-    /// The baseline first, then the effects in the registry's order.
-    candidates: Vec<Candidate>,
+    /// The baseline's knobs in the unit box.
+    u0: Vec<f64>,
+    /// Each knob's probe step in the unit box.
+    steps: Vec<f64>,
+    /// Each effect's signature models and strengths.
+    signature_models: Vec<Vec<(f64, Model)>>,
+    /// Runs on every test: the baseline, the knob probes, then each effect's signature runs.
+    runs: Vec<Vec<Run>>,
 }
 
 /// How far a diagnosis went: all the way, or to its `--stop-after` stage.
@@ -619,187 +695,258 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
             baseline_error,
         });
     }
-    // The Jacobian of the residuals in the base knobs at the calibrated baseline (forward
-    // differences in the unit box), shared by every refit below.
     let u0: Vec<f64> = base_knobs
         .iter()
         .map(|k| k.unit(k.get(&baseline)))
         .collect();
-    let probes: Vec<(Model, f64)> = (0..base_knobs.len())
-        .map(|j| {
-            let mut u = u0.clone();
-            let h = if u[j] + JACOBIAN_STEP <= 1.0 {
-                JACOBIAN_STEP
-            } else {
-                -JACOBIAN_STEP
-            };
-            u[j] += h;
-            calibrate::model_at(&base_knobs, &baseline, &u).map(|m| (m, h))
-        })
-        .collect::<Result<_>>()?;
-    // The scan: the baseline, and each effect at each ladder value on it.
+    let mut steps = Vec::new();
+    let mut models = vec![baseline];
+    for j in 0..base_knobs.len() {
+        let mut u = u0.clone();
+        let h = if u[j] + JACOBIAN_STEP <= 1.0 {
+            JACOBIAN_STEP
+        } else {
+            -JACOBIAN_STEP
+        };
+        u[j] += h;
+        steps.push(h);
+        models.push(calibrate::model_at(&base_knobs, &baseline, &u)?);
+    }
     let effects = job.effects();
-    let mut scan: Vec<(Option<usize>, Model)> = vec![(None, baseline)];
-    for (e, d) in effects.iter().enumerate() {
-        for f in SCAN {
+    let mut signature_models = Vec::new();
+    for d in &effects {
+        let mut list = Vec::new();
+        for f in SIGNATURE_AT {
+            let s = (f * d.info.useful_max).min(d.info.max);
             let mut m = baseline;
-            m.set(d.name, (f * d.info.useful_max).min(d.info.max))?;
-            scan.push((Some(e), m));
+            m.set(d.name, s)?;
+            list.push((s, m));
+            models.push(m);
         }
+        signature_models.push(list);
     }
     eprintln!(
-        "scanning {} effect(s) at {:?} x their useful maximum on the baseline, then refitting the base knobs with each candidate, once per fold: {} model runs",
+        "signatures: each of {} base knobs and {} effect(s) at {:?} x their useful maximum on the calibrated baseline, on the same replicas: {} model runs",
+        base_knobs.len(),
         effects.len(),
-        SCAN,
-        (probes.len() + scan.len() + REFIT_STEPS * (1 + effects.len()) * n) * n
+        SIGNATURE_AT,
+        (models.len() - 1) * n
     );
-    let pairs = |ms: &mut dyn Iterator<Item = Model>| -> Vec<(Model, usize)> {
-        ms.flat_map(|m| all.iter().map(move |&i| (m, i))).collect()
-    };
-    let first = ev.assess(&pairs(
-        &mut probes.iter().map(|p| p.0).chain(scan.iter().map(|p| p.1)),
-    ))?;
-    let residual_of = |runs: &[(Score, Vec<f64>)]| -> Vec<Vec<f64>> {
-        runs.iter().map(|r| r.1.clone()).collect()
-    };
-    let r0 = residual_of(&first[probes.len() * n..(probes.len() + 1) * n]);
-    let jacobian: Vec<Vec<Vec<f64>>> = (0..probes.len())
-        .map(|j| {
-            (0..n)
-                .map(|i| {
-                    first[j * n + i]
-                        .1
-                        .iter()
-                        .zip(&r0[i])
-                        .map(|(a, b)| (a - b) / probes[j].1)
-                        .collect()
-                })
-                .collect()
-        })
-        .collect();
-    let scanned = &first[probes.len() * n..];
-    // One damped Gauss-Newton step from `u` on the tests `fit`, each knob moved at most
-    // REFIT_MAX_STEP and kept in its box: the first refit step and the chord steps alike.
-    let refit_step = |u: &[f64], r: &[Vec<f64>], fit: &[usize]| -> Vec<f64> {
-        let du = diagnose::gauss_newton_step(&jacobian, r, fit, REFIT_DAMPING);
-        u.iter()
-            .zip(&du)
-            .map(|(a, d)| (a + d.clamp(-REFIT_MAX_STEP, REFIT_MAX_STEP)).clamp(0.0, 1.0))
-            .collect()
-    };
-    // The refits: each scanned model with its base knobs moved by regularised Gauss-Newton
-    // steps (REFIT_STEPS) fitted on all tests but the one left out. An effect is judged with
-    // the baseline recalibrated around it (else the baseline, which has already absorbed
-    // part of the effect, counts it twice), and the baseline is judged refitted the same
-    // way, so that neither has seen the test it is scored on.
-    // Per candidate and fold, only the refit the linearised residuals predict to fit the
-    // other tests best is run (one model per candidate and fold instead of one per scanned
-    // value: the 10-minute budget at Rmin 1.0 mm).
-    let mut refits: Vec<(Option<usize>, Model, usize, Vec<f64>)> = Vec::new();
-    let owners: Vec<Option<usize>> = std::iter::once(None)
-        .chain((0..effects.len()).map(Some))
-        .collect();
-    for c in &owners {
-        for k in 0..n {
-            let fit: Vec<usize> = (0..n).filter(|&i| i != k).collect();
-            let mut best: Option<(f64, Model, Vec<f64>)> = None;
-            for (j, (e, m)) in scan.iter().enumerate() {
-                if e != c {
-                    continue;
-                }
-                let r = residual_of(&scanned[j * n..(j + 1) * n]);
-                let u = refit_step(&u0, &r, &fit);
-                let moved: Vec<f64> = u.iter().zip(&u0).map(|(a, b)| a - b).collect();
-                let predicted = diagnose::predicted_error(&jacobian, &r, &fit, &moved);
-                if best.as_ref().is_none_or(|b| predicted < b.0) {
-                    best = Some((predicted, calibrate::model_at(&base_knobs, m, &u)?, u));
-                }
-            }
-            if let Some((_, m, u)) = best {
-                refits.push((*c, m, k, u));
-            }
-        }
-    }
-    // Each step's refits are run on every test (the folds score them on the test left out);
-    // their residuals on the other tests give the next chord step.
-    let mut stepped: Vec<(Option<usize>, Model, usize)> = Vec::new();
-    let mut second: Vec<Score> = Vec::new();
-    for step in 0..REFIT_STEPS {
-        let runs = ev.assess(&pairs(&mut refits.iter().map(|p| p.1)))?;
-        let mut next = Vec::new();
-        if step + 1 < REFIT_STEPS {
-            for (j, (c, m, k, u)) in refits.iter().enumerate() {
-                let fit: Vec<usize> = (0..n).filter(|i| i != k).collect();
-                let u = refit_step(u, &residual_of(&runs[j * n..(j + 1) * n]), &fit);
-                next.push((*c, calibrate::model_at(&base_knobs, m, &u)?, *k, u));
-            }
-        }
-        second.extend(runs.into_iter().map(|r| r.0));
-        stepped.extend(refits.drain(..).map(|(c, m, k, _)| (c, m, k)));
-        refits = next;
-    }
-    let refits = stepped;
-    // The points each candidate may choose from: its scanned models, and their refits.
-    let points: Vec<(Option<usize>, Model, Vec<Score>)> = scan
+    let pairs: Vec<(Model, usize)> = models
         .iter()
-        .enumerate()
-        .map(|(j, (e, m))| {
-            (
-                *e,
-                *m,
-                scanned[j * n..(j + 1) * n].iter().map(|r| r.0).collect(),
-            )
-        })
-        .chain(
-            refits
-                .iter()
-                .enumerate()
-                .map(|(j, (e, m, _))| (*e, *m, second[j * n..(j + 1) * n].to_vec())),
-        )
+        .flat_map(|m| all.iter().map(move |&i| (*m, i)))
         .collect();
-    // The folds: each candidate takes its point best on the other tests (a refit only if it
-    // was fitted without the test left out), and is scored with it on the test left out.
-    let mut candidates = Vec::new();
-    let held_out_by: Vec<Option<usize>> = std::iter::repeat_n(None, scan.len())
-        .chain(refits.iter().map(|r| Some(r.2)))
-        .collect();
-    for c in owners {
-        let mine: Vec<usize> = (0..points.len()).filter(|&p| points[p].0 == c).collect();
-        let folds: Vec<(Model, Score)> = (0..n)
-            .map(|k| {
-                let usable: Vec<usize> = mine
-                    .iter()
-                    .copied()
-                    .filter(|&p| held_out_by[p].is_none_or(|h| h == k))
-                    .collect();
-                let j = argmin(usable.len(), |j| {
-                    diagnose::rms(
-                        (0..n)
-                            .filter(|&i| i != k)
-                            .map(|i| points[usable[j]].2[i].error),
-                    )
-                });
-                (points[usable[j]].1, points[usable[j]].2[k])
-            })
-            .collect();
-        let j = argmin(mine.len(), |j| {
-            diagnose::rms(points[mine[j]].2.iter().map(|s| s.error))
-        });
-        let scores: Vec<Score> = folds.iter().map(|f| f.1).collect();
-        candidates.push(Candidate {
-            effect: c.map(|e| effects[e]),
-            heldout: diagnose::rms(scores.iter().map(|s| s.error)),
-            stages: diagnose::stage_rms(&scores),
-            folds,
-            fitted: points[mine[j]].1,
-        });
-    }
+    let flat = ev.assess(&pairs)?;
+    let runs: Vec<Vec<Run>> = flat.chunks(n).map(|c| c.to_vec()).collect();
     Ok(Reached::All(Diagnosis {
         start_error,
         baseline,
         baseline_error,
-        candidates,
+        u0,
+        steps,
+        signature_models,
+        runs,
     }))
+}
+
+/// The statistics of a diagnosis: slots, noise, the problem and its verdict.
+struct Analysis {
+    slots: Vec<Slot>,
+    left_out: Vec<String>,
+    measured: DVector<f64>,
+    baseline: DVector<f64>,
+    sd_one: DVector<f64>,
+    sd_measurement: DVector<f64>,
+    source: noise::Source,
+    problem: Problem,
+    thresholds: decision::Thresholds,
+    verdict: decision::Verdict,
+    held_out: Vec<(f64, Vec<f64>)>,
+    confusion: Vec<Vec<f64>>,
+    /// Per effect: cosines beyond the knobs to every effect.
+    cosines: Vec<Vec<f64>>,
+    white_residual: DVector<f64>,
+}
+
+fn analyse(
+    job: &Job,
+    tests: &[CurveTest],
+    masks: &[[bool; features::COUNT]],
+    d: &Diagnosis,
+) -> Result<Analysis> {
+    let n = tests.len();
+    let measured: Vec<Values> = tests
+        .iter()
+        .map(|t| features::extract(&features::measured(t)))
+        .collect();
+    let means: Vec<Vec<Values>> = d
+        .runs
+        .iter()
+        .map(|rs| {
+            rs.iter()
+                .enumerate()
+                .map(|(i, r)| features::masked(&r.mean, &masks[i]))
+                .collect()
+        })
+        .collect();
+    let mut slots = Vec::new();
+    let mut left_out = Vec::new();
+    for i in 0..n {
+        for (f, feat) in FEATURES.iter().enumerate() {
+            if measured[i][f].is_none() {
+                left_out.push(format!(
+                    "{} {}: not defined by the measured curve",
+                    tests[i].name, feat.0
+                ));
+                continue;
+            }
+            if means.iter().any(|m| m[i][f].is_none()) {
+                left_out.push(format!(
+                    "{} {}: not defined by some model run",
+                    tests[i].name, feat.0
+                ));
+                continue;
+            }
+            slots.push((i, f));
+        }
+    }
+    let knobs = d.steps.len();
+    if slots.len() < knobs + 2 {
+        return Err(CliError::Other(format!(
+            "the model runs define only {} of the campaign's features ({}), fewer than the {} base knobs plus 2: nothing is left once the knobs are projected out",
+            slots.len(),
+            left_out.join("; "),
+            knobs
+        )));
+    }
+    let m = slots.len();
+    let vec_of = |v: &[Values]| {
+        DVector::from_iterator(m, slots.iter().map(|&(i, f)| v[i][f].unwrap_or(0.0)))
+    };
+    let z = vec_of(&measured);
+    let f0 = vec_of(&means[0]);
+    let r = &z - &f0;
+    let mut jac = DMatrix::zeros(m, knobs);
+    for j in 0..knobs {
+        let fj = vec_of(&means[1 + j]);
+        jac.set_column(j, &((fj - &f0) / d.steps[j]));
+    }
+    let effects = job.effects();
+    let mut signatures = Vec::new();
+    let mut at = 1 + knobs;
+    for (e, list) in d.signature_models.iter().enumerate() {
+        let mut deltas = Vec::new();
+        let mut strengths = Vec::new();
+        for (s, _) in list {
+            deltas.push(vec_of(&means[at]) - &f0);
+            strengths.push(*s);
+            at += 1;
+        }
+        let info = effects[e].info;
+        signatures.push(Signature {
+            strengths,
+            deltas,
+            max: (SIGNATURE_REACH * info.useful_max).min(info.max),
+        });
+    }
+    // Packing scatter: each model's replicas, paired across models.
+    let k = job.specimens.len();
+    let replica_sets: Vec<Vec<DVector<f64>>> = d
+        .runs
+        .iter()
+        .map(|rs| {
+            (0..k)
+                .filter_map(|rep| {
+                    let x: Option<Vec<f64>> = slots
+                        .iter()
+                        .map(|&(i, f)| rs[i].replicas.get(rep).and_then(|v| v[f]))
+                        .collect();
+                    x.map(DVector::from_vec)
+                })
+                .collect::<Vec<_>>()
+        })
+        .filter(|v: &Vec<DVector<f64>>| v.len() == k)
+        .collect();
+    let disks = parse_disk_count(&job.specimens);
+    let (one, source) = noise::packing(
+        &replica_sets,
+        &f0,
+        &slots,
+        disks,
+        job.noise_prior == NoisePrior::Preset,
+    );
+    let campaign = if job.campaign_replicas == 0 {
+        0.0
+    } else {
+        1.0 / job.campaign_replicas as f64
+    };
+    let base_curves: Vec<Sampled> = d.runs[0].iter().map(|r| r.mean.clone()).collect();
+    let meas = noise::measurement(
+        tests,
+        &base_curves,
+        masks,
+        &slots,
+        job.seed ^ MEASUREMENT_SEED,
+    );
+    let cov = &one * (1.0 / k.max(1) as f64 + campaign) + &meas;
+    let problem = Problem {
+        residual: r,
+        cov,
+        jacobian: jac,
+        signatures,
+        useful_max: effects.iter().map(|d| d.info.useful_max).collect(),
+        test_of: slots.iter().map(|s| s.0).collect(),
+    };
+    let space = problem.space().ok_or_else(|| {
+        CliError::Other(
+            "the features' noise covariance is singular: no feature scatters at all".into(),
+        )
+    })?;
+    let thresholds = problem.thresholds(&space, job.seed ^ BOOTSTRAP_SEED);
+    let b = space.whiten(&problem.rows(), &problem.residual);
+    let verdict = problem.decide(&space, &b, &thresholds);
+    let held_out = problem.held_out();
+    let confusion = problem.predicted_confusion(&space, &thresholds, job.seed ^ CONFUSION_SEED);
+    let ne = problem.signatures.len();
+    let ju = |e: usize| {
+        let g = &space.grids[e];
+        (0..g.len())
+            .min_by(|&a, &c| {
+                (g[a] - problem.useful_max[e])
+                    .abs()
+                    .total_cmp(&(g[c] - problem.useful_max[e]).abs())
+            })
+            .unwrap_or(0)
+    };
+    let cosines = (0..ne)
+        .map(|a| (0..ne).map(|c| space.cosine(a, ju(a), c, ju(c))).collect())
+        .collect();
+    let sd =
+        |c: &DMatrix<f64>| DVector::from_iterator(m, (0..m).map(|i| c[(i, i)].max(0.0).sqrt()));
+    Ok(Analysis {
+        left_out,
+        measured: z,
+        baseline: f0,
+        sd_one: sd(&one),
+        sd_measurement: sd(&meas),
+        source,
+        thresholds,
+        verdict,
+        held_out,
+        confusion,
+        cosines,
+        white_residual: b,
+        slots,
+        problem,
+    })
+}
+
+/// Disks in the first replica specimen (the prior's size scaling).
+fn parse_disk_count(specimens: &[String]) -> usize {
+    specimens
+        .first()
+        .and_then(|t| Specimen::parse(t, "replica").ok())
+        .map_or(1, |s| s.disks.len())
 }
 
 /// The outputs of a diagnosis stopped by `--stop-after`: diagnose.json with what is known
@@ -846,7 +993,7 @@ fn finish_early(
         "model_runs": ev.runs(),
         "replicas": job.specimens.len(),
         "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
-        "error": "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS",
+        "error": POINTWISE_ERROR,
     });
     let json = write_json(dir, &v)?;
     checkpoint::remove(dir)?;
@@ -865,21 +1012,22 @@ fn finish_early(
     Ok(())
 }
 
-fn write_json(dir: &Path, v: &serde_json::Value) -> Result<String> {
+/// What the pointwise error is, for the reports.
+const POINTWISE_ERROR: &str = "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS";
+
+fn write_json<T: Serialize>(dir: &Path, v: &T) -> Result<String> {
     let json = serde_json::to_string_pretty(v).map_err(|e| CliError::Other(e.to_string()))?;
     atomic::write(&dir.join("diagnose.json"), format!("{json}\n").as_bytes())?;
     Ok(json)
 }
 
-fn stage_map(s: &[Option<f64>; 5]) -> serde_json::Value {
-    let mut m = serde_json::Map::new();
-    for (i, name) in STAGES.iter().enumerate() {
-        m.insert(
-            name.to_string(),
-            s[i].map_or(serde_json::Value::Null, |x| serde_json::json!(x)),
-        );
+/// A value with its unit, for sentences.
+fn with_unit(v: f64, unit: &str) -> String {
+    if unit == "-" {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.3} {unit}")
     }
-    serde_json::Value::Object(m)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -892,51 +1040,144 @@ fn finish(
     ev: &Evaluator,
     d: Diagnosis,
 ) -> Result<()> {
-    let base = &d.candidates[0];
-    let mut ranked: Vec<&Candidate> = d.candidates[1..].iter().collect();
-    // Best first; equal errors keep the registry's order (the sort is stable).
-    ranked.sort_by(|a, b| a.heldout.total_cmp(&b.heldout));
-    let base_folds: Vec<f64> = base.folds.iter().map(|f| f.1.error).collect();
-    let consistent = |c: &Candidate| {
-        let w: Vec<f64> = c.folds.iter().map(|f| f.1.error).collect();
-        diagnose::consistent(&base_folds, &w)
-    };
-    let entry = |c: &Candidate| {
-        let d0 = c.effect.expect("an effect");
-        let reduction = diagnose::reduction(base.heldout, c.heldout);
-        let stages = diagnose::repaired(&base.stages, &c.stages);
-        let sentence = diagnose::sentence(
-            d0.name,
-            c.value(),
-            d0.info.unit,
-            reduction,
-            consistent(c),
-            &stages,
-            d0.info.symptom,
-        );
-        (d0, reduction, stages, sentence)
-    };
-    // The top effect is recommended when it cuts the held-out error by a fifth or more, and
-    // in every fold.
-    let top = ranked
-        .first()
-        .filter(|c| {
-            diagnose::reduction(base.heldout, c.heldout) >= diagnose::MEANINGFUL_REDUCTION
-                && consistent(c)
-        })
-        .copied();
-    let best_model = match top {
-        Some(c) => c.fitted,
-        None => d.baseline,
-    };
+    let a = analyse(job, tests, &ev.masks, &d)?;
+    let effects = job.effects();
+    let v = &a.verdict;
+    let th = &a.thresholds;
     let all: Vec<usize> = (0..tests.len()).collect();
+    let base_knobs = calibrate::knobs(&[])?;
+    // Stages each effect repairs: its fit cuts the noise-scaled misfit of the stage's features
+    // by a quarter or more, where the baseline's was above the noise.
+    let std_base = a.problem.standardized(None, &v.fits[0]);
+    let stage_norms = |x: &DVector<f64>| {
+        let mut s = [(0.0f64, 0usize); 5];
+        for (r, &(_, f)) in a.slots.iter().enumerate() {
+            let st = FEATURES[f].2;
+            s[st].0 += x[r] * x[r];
+            s[st].1 += 1;
+        }
+        s
+    };
+    let base_stages = stage_norms(&std_base);
+    let repaired = |e: usize| -> Vec<&'static str> {
+        let x = a.problem.standardized(Some(e), &v.fits[e + 1]);
+        let s = stage_norms(&x);
+        (0..5)
+            .filter(|&st| {
+                let (b, c) = base_stages[st];
+                c > 0 && b >= c as f64 && s[st].0.sqrt() <= 0.75 * b.sqrt()
+            })
+            .map(|st| STAGES[st])
+            .collect()
+    };
+    let base_heldout = a.held_out[0].0;
+    let mut order: Vec<usize> = (0..effects.len()).collect();
+    // Strongest evidence first; ties keep the registry's order (the sort is stable).
+    order.sort_by(|&x, &y| v.evidence[y].chi2_drop.total_cmp(&v.evidence[x].chi2_drop));
+    let sentence_of = |e: usize| -> String {
+        let d0 = effects[e];
+        let ev0 = &v.evidence[e];
+        let val = with_unit(ev0.strength, d0.info.unit);
+        if v.recommended == Some(e) {
+            let st = repaired(e);
+            let where_ = if st.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    ", mostly in the {} stage(s)",
+                    st.join(", ").replace('_', "-")
+                )
+            };
+            format!(
+                "Adding {} ({val}) explains what the base knobs cannot: the misfit falls from {:.1} to {:.1} (chi-square; a claim needs a fall of {:.1}, which 5 % of campaigns without an effect reach by chance){where_}: {}.",
+                d0.name, v.chi2_baseline, ev0.chi2, th.false_alarm, d0.info.symptom
+            )
+        } else if !ev0.ruled_out {
+            format!(
+                "{} ({val}) is not ruled out: it fits within {:.2} of the best candidate (chi-square drop {:.1}, the bar for a claim {:.1}).",
+                d0.name, decision::RULED_OUT, ev0.chi2_drop, th.false_alarm
+            )
+        } else {
+            format!(
+                "{} is ruled out: at any strength that matters it fits worse than the best candidate by more than {:.2} (chi-square drop {:.1}).",
+                d0.name, decision::RULED_OUT, ev0.chi2_drop
+            )
+        }
+    };
+    let name_of = |c: &Option<usize>| c.map_or("none".to_string(), |e| effects[e].name.to_string());
+    let ranking: Vec<rep::Ranked> = order
+        .iter()
+        .map(|&e| {
+            let (h, folds) = &a.held_out[e + 1];
+            rep::Ranked {
+                effect: effects[e].name.into(),
+                value: v.evidence[e].strength,
+                unit: effects[e].info.unit,
+                heldout_error: *h,
+                reduction: diagnose::reduction(base_heldout, *h),
+                fold_heldout_errors: folds.clone(),
+                stages: repaired(e),
+                chi2_drop: v.evidence[e].chi2_drop,
+                ruled_out: v.evidence[e].ruled_out,
+                sentence: sentence_of(e),
+            }
+        })
+        .collect();
+    // The verification run: the recommended effect at its fitted strength, with the knob
+    // change the fit asked for.
+    let mut verification = None;
+    let mut best_model = d.baseline;
+    if let Some(e) = v.recommended {
+        let fit = &v.fits[e + 1];
+        let u: Vec<f64> =
+            d.u0.iter()
+                .zip(fit.knobs.iter())
+                .map(|(a, b)| (a + b).clamp(0.0, 1.0))
+                .collect();
+        let mut m = calibrate::model_at(&base_knobs, &d.baseline, &u)?;
+        m.set(effects[e].name, fit.strength.min(effects[e].info.max))?;
+        eprintln!(
+            "verification: {} at {:.4} with the knobs refitted, on every test",
+            effects[e].name, fit.strength
+        );
+        let runs = ev.assess(&all.iter().map(|&i| (m, i)).collect::<Vec<_>>())?;
+        let fv: Vec<Values> = runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| features::masked(&r.mean, &ev.masks[i]))
+            .collect();
+        let space = a.problem.space().expect("the space was built once");
+        let rv = DVector::from_iterator(
+            a.slots.len(),
+            a.slots.iter().enumerate().map(|(r, &(i, f))| {
+                fv[i][f].map_or(a.measured[r] - a.baseline[r], |x| a.measured[r] - x)
+            }),
+        );
+        let achieved = space.whiten(&a.problem.rows(), &rv).norm_squared();
+        let before = a.white_residual.norm_squared();
+        let predicted = fit.residual.norm_squared();
+        let error = diagnose::rms(runs.iter().map(|r| r.score.error));
+        verification = Some(rep::Verification {
+            effect: effects[e].name.into(),
+            value: fit.strength,
+            model: m,
+            chi2_baseline: before,
+            chi2_predicted: predicted,
+            chi2_achieved: achieved,
+            predicted_reduction: diagnose::reduction(before, predicted),
+            achieved_reduction: diagnose::reduction(before, achieved),
+            error_baseline: d.baseline_error,
+            error,
+        });
+        best_model = m;
+    }
     let best_error = diagnose::rms(ev.scores(&best_model, &all)?.iter().map(|s| s.error));
     // The compare reports of the baseline and of the best model, for the curves and stages.
     let measured: Vec<Measured> = tests.iter().cloned().map(Measured::Curve).collect();
     let settings = job.settings();
     for (name, m) in [("baseline", &d.baseline), ("best", &best_model)] {
         let outcomes = run_campaign(&measured, specs, &[], m, &settings, 0.05, pool, &|| {})?;
-        let (rep, plots) = build_report(
+        let (rep0, plots) = build_report(
             &measured,
             &outcomes,
             m,
@@ -944,41 +1185,50 @@ fn finish(
             serde_json::json!({ "model": m, "seed": job.seed, "precision": settings.precision.name() }),
             true,
         )?;
-        report::write_folder(&dir.join(name), &rep, &plots, &measured)?;
+        report::write_folder(&dir.join(name), &rep0, &plots, &measured)?;
     }
     atomic::write(&dir.join("model.toml"), best_model.to_toml().as_bytes())?;
     atomic::write(&dir.join("baseline.toml"), d.baseline.to_toml().as_bytes())?;
-    let mut ranking_json = Vec::new();
-    let mut csv = String::from("rank,effect,value,unit,heldout_error,reduction,stages\n");
-    for (r, c) in ranked.iter().enumerate() {
-        let (d0, reduction, stages, sentence) = entry(c);
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{},{}",
-            r + 1,
-            d0.name,
-            c.value(),
-            d0.info.unit,
-            c.heldout,
-            reduction,
-            stages.join(" "),
-        );
-        ranking_json.push(serde_json::json!({
-            "effect": d0.name,
-            "value": c.value(),
-            "unit": d0.info.unit,
-            "heldout_error": c.heldout,
-            "reduction": reduction,
-            "every_fold": consistent(c),
-            "stages": stages,
-            "stage_heldout_errors": stage_map(&c.stages),
-            "model": c.fitted,
-            "fold_values": c.folds.iter().map(|f| f.0.get(d0.name).unwrap_or(0.0)).collect::<Vec<_>>(),
-            "fold_heldout_errors": c.heldout_scores().iter().map(|s| s.error).collect::<Vec<_>>(),
-            "sentence": sentence,
-        }));
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| CliError::Other(format!("ranking.csv: {e}"));
+    csv.write_record([
+        "rank",
+        "effect",
+        "value",
+        "unit",
+        "heldout_error",
+        "reduction",
+        "stages",
+        "chi2_drop",
+        "ruled_out",
+        "detectable_strength",
+    ])
+    .map_err(io)?;
+    for (r, x) in ranking.iter().enumerate() {
+        let e = effects
+            .iter()
+            .position(|d0| d0.name == x.effect)
+            .unwrap_or(0);
+        csv.write_record([
+            (r + 1).to_string(),
+            x.effect.clone(),
+            x.value.to_string(),
+            x.unit.to_string(),
+            x.heldout_error.to_string(),
+            x.reduction.to_string(),
+            x.stages.join(" "),
+            x.chi2_drop.to_string(),
+            x.ruled_out.to_string(),
+            v.evidence[e]
+                .detectable_strength
+                .map_or(String::new(), |s| s.to_string()),
+        ])
+        .map_err(io)?;
     }
-    atomic::write(&dir.join("ranking.csv"), csv.as_bytes())?;
+    let csv = csv
+        .into_inner()
+        .map_err(|e| CliError::Other(e.to_string()))?;
+    atomic::write(&dir.join("ranking.csv"), &csv)?;
     let files = campaign::measured_flags(&job.files);
     let run_flags = format!(
         "--strain-rate {} --output-every {} --precision {} --seed {}",
@@ -988,107 +1238,254 @@ fn finish(
         job.seed
     );
     // compare loads the saved replicas (packing them again with the best model's emod would
-    // give other specimens), so it shows the mean curves of the reports and the ranking;
-    // diagnose starts from the same model, so its packing flags remake them.
+    // give other specimens), so it shows the mean curves of the reports; diagnose starts
+    // from the same model, so its packing flags remake them.
     let saved = format!("{} {run_flags}", saved_specimen_flags(job.specimens.len()));
     let diagnose_flags = match &job.pack_flags {
         Some(p) => format!("{p} {run_flags}"),
         None => saved.clone(),
     };
-    let common = saved;
     let tests_flags: String = job.tests.iter().map(|t| format!(" --test {t}")).collect();
     let commands = vec![
+        format!("dem-cli compare {files}{tests_flags} --model DIR/model.toml {saved}"),
         format!(
-            "dem-cli compare {}{tests_flags} --model DIR/model.toml {common}",
-            files
-        ),
-        format!(
-            "dem-cli diagnose {}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --threads {} {diagnose_flags}",
-            files,
+            "dem-cli diagnose {files}{tests_flags} --model DIR/start.toml --candidates {} --budget {} --campaign-replicas {} --noise-prior {} --threads {} {diagnose_flags}",
             job.candidates.join(","),
             job.budget,
+            job.campaign_replicas,
+            match job.noise_prior {
+                NoisePrior::Preset => "preset",
+                NoisePrior::None => "none",
+            },
             job.threads
         ),
     ];
-    let verdict = match top {
-        Some(c) => entry(c).3,
-        None => format!(
-            "No effect cuts the held-out error by {:.0} % or more in every fold: the calibrated baseline explains the campaign as well as any added effect.",
-            100.0 * diagnose::MEANINGFUL_REDUCTION
+    let ruled_in: Vec<String> = v.not_ruled_out.iter().map(name_of).collect();
+    let largest = order.first().copied();
+    let verdict = match (v.decision, v.recommended) {
+        (Decision::Effect, Some(e)) => sentence_of(e),
+        (Decision::None, _) => {
+            let (who, drop) = largest.map_or(("no effect".to_string(), 0.0), |e| {
+                (effects[e].name.to_string(), v.evidence[e].chi2_drop)
+            });
+            format!(
+                "No effect explains more than the noise: the largest misfit drop ({who}, {drop:.1}) is below the bar for a claim, {:.1}, which 5 % of campaigns without an effect pass by chance.",
+                th.false_alarm
+            )
+        }
+        _ => format!(
+            "The campaign needs an effect beyond the base knobs, but the data cannot tell {} apart: each fits within {:.2} of the best.",
+            ruled_in.join(", "),
+            decision::RULED_OUT
         ),
     };
-    let v = serde_json::json!({
-        "complete": true,
-        "tests": tests.iter().map(|t| t.name.clone()).collect::<Vec<_>>(),
-        "measured": job.files.iter().map(|f| f.0.clone()).collect::<Vec<_>>(),
-        "baseline": {
-            "error_start": d.start_error,
-            "error": d.baseline_error,
-            "heldout_error": base.heldout,
-            "stage_heldout_errors": stage_map(&base.stages),
-            "fold_heldout_errors": base.heldout_scores().iter().map(|s| s.error).collect::<Vec<_>>(),
-            "model": d.baseline,
-        },
-        "ranking": ranking_json,
-        "best": {
-            "effect": top.and_then(|c| c.effect).map(|d0| d0.name),
-            "value": top.map(|c| c.value()),
-            "error": best_error,
-            "model_file": "model.toml",
-            "model": best_model,
-        },
-        "verdict": verdict,
-        "commands": commands,
-        "commands_note": "DIR is this diagnosis's folder",
-        "model_runs": ev.runs(),
-        "replicas": job.specimens.len(),
-        "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
-        "method": {
-            "baseline": format!("COBYLA from the starting model on {}, every test, budget {}", calibrate::DEFAULT_FIT.join(", "), job.budget),
-            "scan": format!("the baseline, and each effect on it at {SCAN:?} x its useful maximum"),
-            "refit": format!("per candidate and fold, the scanned model whose linearised refit predicts the best fit on the other tests, with {} moved by {REFIT_STEPS} Gauss-Newton steps, each step's model a point the folds may choose (Jacobian by forward differences of {JACOBIAN_STEP} in the unit box at the baseline, reused by the later chord steps, damping {REFIT_DAMPING}, at most {REFIT_MAX_STEP} per knob per step)", calibrate::DEFAULT_FIT.join(", ")),
-            "folds": "leave one test out: each candidate (the baseline, or one effect) takes, among its scanned models and its refit fitted without the test left out, the one best on the other tests, and is scored with it on the test left out",
-            "replicas": "each model run is the mean curve of the test on the replica specimens",
-            "error": "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS",
-            "meaningful_reduction": diagnose::MEANINGFUL_REDUCTION,
-            "recommended_when": "the top effect's reduction is at least meaningful_reduction and its held-out error is below the baseline's in every fold",
-        },
+    let unexplained = v.unexplained.then(|| {
+        let best = v.recommended.or(v.best);
+        let x = a
+            .problem
+            .standardized(best, &v.fits[best.map_or(0, |e| e + 1)]);
+        let mut list: Vec<rep::Misfit> = a
+            .slots
+            .iter()
+            .enumerate()
+            .filter(|(r, _)| x[*r].abs() >= MISFIT_NAMED)
+            .map(|(r, &(i, f))| rep::Misfit {
+                test: tests[i].name.clone(),
+                feature: FEATURES[f].0,
+                stage: STAGES[FEATURES[f].2],
+                noise_widths: x[r],
+            })
+            .collect();
+        list.sort_by(|p, q| q.noise_widths.abs().total_cmp(&p.noise_widths.abs()));
+        rep::Unexplained {
+            chi2: best.map_or(v.chi2_baseline, |e| v.evidence[e].chi2),
+            threshold: th.unexplained,
+            features: list,
+        }
     });
-    let json = write_json(dir, &v)?;
+    let k = job.specimens.len();
+    let campaign = if job.campaign_replicas == 0 {
+        0.0
+    } else {
+        1.0 / job.campaign_replicas as f64
+    };
+    let report = rep::Report {
+        complete: true,
+        tests: tests.iter().map(|t| t.name.clone()).collect(),
+        measured: job.files.iter().map(|f| f.0.clone()).collect(),
+        decision: v.decision.name(),
+        recommended: v.recommended.map(|e| effects[e].name.to_string()),
+        not_ruled_out: ruled_in.clone(),
+        unexplained,
+        verdict: verdict.clone(),
+        baseline: rep::Baseline {
+            error_start: d.start_error,
+            error: d.baseline_error,
+            heldout_error: base_heldout,
+            fold_heldout_errors: a.held_out[0].1.clone(),
+            chi2: v.chi2_baseline,
+            features: a.slots.len(),
+            model: d.baseline,
+        },
+        ranking: ranking.clone(),
+        evidence: effects
+            .iter()
+            .enumerate()
+            .map(|(e, d0)| (d0.name.to_string(), v.evidence[e].clone()))
+            .collect(),
+        detectable_strength: effects
+            .iter()
+            .enumerate()
+            .map(|(e, d0)| (d0.name.to_string(), v.evidence[e].detectable_strength))
+            .collect(),
+        verification: verification.clone(),
+        noise: rep::NoiseReport {
+            source: a.source,
+            replicas: k,
+            campaign_replicas: job.campaign_replicas,
+            features: a
+                .slots
+                .iter()
+                .enumerate()
+                .map(|(r, &(i, f))| rep::FeatureNoise {
+                    test: tests[i].name.clone(),
+                    feature: FEATURES[f].0,
+                    unit: FEATURES[f].1,
+                    measured: a.measured[r],
+                    baseline: a.baseline[r],
+                    sd_one_packing: a.sd_one[r],
+                    sd_measurement: a.sd_measurement[r],
+                    sd_total: a.problem.cov[(r, r)].max(0.0).sqrt(),
+                })
+                .collect(),
+            left_out: a.left_out.clone(),
+        },
+        thresholds: rep::ThresholdReport {
+            bootstrap: *th,
+            ruled_out: decision::RULED_OUT,
+            false_alarm_rate: decision::FALSE_ALARM,
+        },
+        detectability: rep::Detectability {
+            effects: effects
+                .iter()
+                .enumerate()
+                .map(|(e, d0)| rep::EffectDetectability {
+                    effect: d0.name.into(),
+                    useful_max: d0.info.useful_max,
+                    noise_widths_at_useful_max: v.evidence[e].noise_widths_at_useful_max,
+                    knob_share: v.evidence[e].knob_share,
+                    cosines: effects
+                        .iter()
+                        .enumerate()
+                        .filter(|&(c, _)| c != e)
+                        .map(|(c, d1)| (d1.name.to_string(), a.cosines[e][c]))
+                        .collect(),
+                })
+                .collect(),
+            predicted_confusion: rep::Confusion {
+                strength: decision::CONFUSION_STRENGTH,
+                rows: std::iter::once("none".to_string())
+                    .chain(effects.iter().map(|d0| d0.name.to_string()))
+                    .collect(),
+                columns: std::iter::once("none".to_string())
+                    .chain(effects.iter().map(|d0| d0.name.to_string()))
+                    .chain(std::iter::once("undecided".to_string()))
+                    .collect(),
+                shares: a.confusion.clone(),
+            },
+        },
+        best: rep::Best {
+            effect: v.recommended.map(|e| effects[e].name.to_string()),
+            value: verification.as_ref().map(|x| x.value),
+            error: best_error,
+            model_file: "model.toml",
+            model: best_model,
+        },
+        commands: commands.clone(),
+        commands_note: "DIR is this diagnosis's folder",
+        model_runs: ev.runs(),
+        replicas: k,
+        specimens: (0..k).map(specimen_file).collect(),
+        method: [
+            ("baseline", format!("COBYLA from the starting model on {}, every test, budget {}, on the pointwise curve error", calibrate::DEFAULT_FIT.join(", "), job.budget)),
+            ("features", format!("per test: {} (docs/diagnosis.md), read on the measured strains after a {}-point moving average", FEATURES.iter().map(|f| f.0).collect::<Vec<_>>().join(", "), 2 * features::SMOOTH_HALF + 1)),
+            ("signatures", format!("at the calibrated baseline, on the same replicas: each base knob moved by {JACOBIAN_STEP} of its unit box, each effect at {SIGNATURE_AT:?} x its useful maximum; an effect's signature is the feature change, joined linearly through the origin and extended to {SIGNATURE_REACH} x the useful maximum")),
+            ("noise", format!("one packing's scatter from the replicas (K - 1 = {} degrees of freedom) shrunk towards the shipped prior (weight {}), times 1/K + 1/M (K = {k} replicas, M = {} campaign replicas), plus the measurement noise read off the measured curves' roughness ({} draws)", k.saturating_sub(1), noise::PRIOR_WEIGHT, job.campaign_replicas, noise::MEASUREMENT_DRAWS)),
+            ("fit", format!("residual = knob changes (Gaussian prior of {} per unit box) + one effect's signature at a fitted strength, whitened by the noise covariance; chi-square with the knobs solved in closed form", crate::diagnose::signatures::KNOB_PRIOR)),
+            ("decision", format!("no effect is ruled out when the largest chi-square drop exceeds the {:.0} % point of {} noise-only campaigns ({:.2}); an effect is ruled out when it fits worse than the best candidate by more than {}; one effect left: effect; several: undecided", 100.0 * (1.0 - decision::FALSE_ALARM), th.draws, th.false_alarm, decision::RULED_OUT)),
+            ("heldout_error", "leave one test out: the knobs (and the strength) fitted on the other tests' features predict the one left out; its whitened residual per feature, RMS over folds (noise widths)".to_string()),
+            ("campaign_scatter", format!("{campaign} of one packing's variance")),
+            ("error", POINTWISE_ERROR.to_string()),
+        ]
+        .into_iter()
+        .collect(),
+    };
+    let json = write_json(dir, &report)?;
     checkpoint::remove(dir)?;
     if job.json {
         println!("{json}");
         return Ok(());
     }
+    println!("decision: {} — {verdict}", v.decision.name());
+    println!("not ruled out: {}", ruled_in.join(", "));
     println!(
-        "baseline: error {:.4} -> {:.4} calibrated; held-out {:.4}",
-        d.start_error, d.baseline_error, base.heldout
+        "baseline: error {:.4} -> {:.4} calibrated; misfit of {} features {:.1} with the knobs refitted (noise-only campaigns: 95 % below {:.1} left, a claim needs a drop of {:.1})",
+        d.start_error, d.baseline_error, a.slots.len(), v.chi2_baseline, th.unexplained, th.false_alarm
     );
     println!(
-        "{:<4} {:<18} {:>10} {:>10} {:>9}  stages repaired",
-        "rank", "effect", "value", "held-out", "reduction"
+        "{:<18} {:>10} {:>10} {:>10} {:>9}  {:<11} stages repaired",
+        "effect", "strength", "drop", "held-out", "detectable", "ruled out"
     );
-    for (r, c) in ranked.iter().enumerate() {
-        let (d0, reduction, stages, _) = entry(c);
+    for x in &ranking {
+        let e = effects
+            .iter()
+            .position(|d0| d0.name == x.effect)
+            .unwrap_or(0);
         println!(
-            "{:<4} {:<18} {:>10.4} {:>10.4} {:>8.0} %  {}",
-            r + 1,
-            d0.name,
-            c.value(),
-            c.heldout,
-            100.0 * reduction,
-            if stages.is_empty() {
+            "{:<18} {:>10.4} {:>10.1} {:>10.3} {:>9}  {:<11} {}",
+            x.effect,
+            x.value,
+            x.chi2_drop,
+            x.heldout_error,
+            v.evidence[e]
+                .detectable_strength
+                .map_or("-".to_string(), |s| format!("{s:.3}")),
+            if x.ruled_out { "yes" } else { "no" },
+            if x.stages.is_empty() {
                 "-".to_string()
             } else {
-                stages.join(", ")
+                x.stages.join(", ")
             }
         );
     }
-    println!("{verdict}");
+    if let Some(x) = &verification {
+        println!(
+            "verification: {} at {:.4}: misfit {:.1} -> {:.1} predicted, {:.1} achieved ({:.0} % / {:.0} %); curve error {:.4} -> {:.4}",
+            x.effect, x.value, x.chi2_baseline, x.chi2_predicted, x.chi2_achieved,
+            100.0 * x.predicted_reduction, 100.0 * x.achieved_reduction, x.error_baseline, x.error
+        );
+    }
+    if let Some(u) = &report.unexplained {
+        println!(
+            "unexplained: a misfit of {:.1} remains after the best candidate (99 % of noise-only campaigns stay below {:.1}), carried by {}",
+            u.chi2,
+            u.threshold,
+            if u.features.is_empty() {
+                "no single feature".to_string()
+            } else {
+                u.features
+                    .iter()
+                    .take(4)
+                    .map(|m| format!("{} {} ({:+.1})", m.test, m.feature, m.noise_widths))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
+        );
+    }
     println!(
         "best model: {}/model.toml (error {best_error:.4} on all tests, {}); reports in {}/baseline and {}/best",
         dir.display(),
-        match job.specimens.len() {
+        match k {
             1 => "one specimen".to_string(),
             k => format!("mean of {k} specimens"),
         },

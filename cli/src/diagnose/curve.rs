@@ -1,6 +1,7 @@
-//! What `dem-cli diagnose` measures: the score of one model run against one measured curve
-//! (deviatoric stress and, where measured, volumetric strain, per stage), and how the
-//! held-out scores of the baseline and of each effect become a ranking (docs/diagnosis.md).
+//! The pointwise score of one model run against one measured curve (deviatoric stress and,
+//! where measured, volumetric strain, per stage) and the mean of replica curves: what the
+//! baseline's calibration minimises, and what the reports and the verification run print
+//! beside the features.
 //!
 //! The score adds the volumetric strain to compare's q error because q alone cannot tell a
 //! stiffer contact from a stiffer bond in shear, nor a dilating contact from a weaker one;
@@ -8,19 +9,9 @@
 //! kn/ks twice the truth).
 
 use crate::compare::campaign::CurveTest;
-use crate::compare::{compare_curve, interpolate, peak_index, STAGES};
+use crate::compare::{compare_curve, interpolate, peak_index};
 use crate::lab::triaxial::CurvePoint;
 use serde::{Deserialize, Serialize};
-
-/// An effect's held-out reduction below which diagnose does not recommend it (the issue's
-/// bar for a claim). A recommendation also needs the effect to lower the held-out error in
-/// every fold ([`consistent`]): at coarse resolution scatter alone gives one fold a large
-/// gain often enough (docs/diagnosis.md).
-pub const MEANINGFUL_REDUCTION: f64 = 0.2;
-/// A stage counts as repaired when the effect cuts its held-out error by this fraction...
-pub const STAGE_REPAIR: f64 = 0.25;
-/// ...and the baseline's error there was at least this (a fraction of the measured peak).
-pub const STAGE_FLOOR: f64 = 0.01;
 
 /// One model run scored against one measured curve.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -174,76 +165,6 @@ pub fn mean_curve(curves: &[Vec<CurvePoint>]) -> Vec<CurvePoint> {
         .collect()
 }
 
-/// One regularised Gauss-Newton step on knobs: the `du` that minimises
-/// `|r + J du|^2 + damping * mean(diag JᵀJ) * |du|^2` over the tests in `fit`, where
-/// `jacobian[j][i]` is the derivative of test i's residual in knob j and `r[i]` test i's
-/// residual. Zero when the residuals do not move with the knobs.
-pub fn gauss_newton_step(
-    jacobian: &[Vec<Vec<f64>>],
-    r: &[Vec<f64>],
-    fit: &[usize],
-    damping: f64,
-) -> Vec<f64> {
-    let p = jacobian.len();
-    let mut a = nalgebra::DMatrix::<f64>::zeros(p, p);
-    let mut b = nalgebra::DVector::<f64>::zeros(p);
-    for &i in fit {
-        for j in 0..p {
-            for l in 0..p {
-                a[(j, l)] += dot(&jacobian[j][i], &jacobian[l][i]);
-            }
-            b[j] -= dot(&jacobian[j][i], &r[i]);
-        }
-    }
-    let scale = (0..p).map(|j| a[(j, j)]).sum::<f64>() / p.max(1) as f64;
-    if !(scale.is_finite() && scale > 0.0) {
-        return vec![0.0; p];
-    }
-    for j in 0..p {
-        a[(j, j)] += damping * scale;
-    }
-    match a.cholesky() {
-        Some(c) => {
-            let du = c.solve(&b);
-            if du.iter().all(|x| x.is_finite()) {
-                du.iter().copied().collect()
-            } else {
-                vec![0.0; p]
-            }
-        }
-        None => vec![0.0; p],
-    }
-}
-
-/// The error over the tests in `fit` that the linearised residuals `r + J du` predict (the
-/// RMS over tests of each test's residual norm).
-pub fn predicted_error(
-    jacobian: &[Vec<Vec<f64>>],
-    r: &[Vec<f64>],
-    fit: &[usize],
-    du: &[f64],
-) -> f64 {
-    let mut total = 0.0;
-    for &i in fit {
-        total += r[i]
-            .iter()
-            .enumerate()
-            .map(|(t, x)| {
-                let y = x
-                    + (0..du.len())
-                        .map(|j| jacobian[j][i][t] * du[j])
-                        .sum::<f64>();
-                y * y
-            })
-            .sum::<f64>();
-    }
-    (total / fit.len().max(1) as f64).sqrt()
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 /// The RMS of the errors (0 for none).
 pub fn rms(errors: impl IntoIterator<Item = f64>) -> f64 {
     let (mut s, mut n) = (0.0, 0usize);
@@ -258,85 +179,12 @@ pub fn rms(errors: impl IntoIterator<Item = f64>) -> f64 {
     }
 }
 
-/// Per-stage RMS over held-out scores (a stage none of them has stays `None`).
-pub fn stage_rms(scores: &[Score]) -> [Option<f64>; 5] {
-    let mut out = [None; 5];
-    for (s, o) in out.iter_mut().enumerate() {
-        let v: Vec<f64> = scores.iter().filter_map(|x| x.stages[s]).collect();
-        if !v.is_empty() {
-            *o = Some(rms(v));
-        }
-    }
-    out
-}
-
-/// The stages an effect repairs: where its held-out error is at least [`STAGE_REPAIR`] below
-/// the baseline's, on stages where the baseline's was at least [`STAGE_FLOOR`].
-pub fn repaired(baseline: &[Option<f64>; 5], with: &[Option<f64>; 5]) -> Vec<&'static str> {
-    (0..5)
-        .filter(|&s| match (baseline[s], with[s]) {
-            (Some(b), Some(w)) => b >= STAGE_FLOOR && w <= (1.0 - STAGE_REPAIR) * b,
-            _ => false,
-        })
-        .map(|s| STAGES[s])
-        .collect()
-}
-
-/// Whether the effect's held-out error is below the baseline's in every fold.
-pub fn consistent(baseline: &[f64], with: &[f64]) -> bool {
-    baseline.len() == with.len() && baseline.iter().zip(with).all(|(b, w)| w < b)
-}
-
 /// 1 - with / baseline (0 when the baseline is already exact).
 pub fn reduction(baseline: f64, with: f64) -> f64 {
     if baseline > 0.0 {
         1.0 - with / baseline
     } else {
         0.0
-    }
-}
-
-/// The plain sentence for an effect's result.
-pub fn sentence(
-    effect: &str,
-    value: f64,
-    unit: &str,
-    reduction: f64,
-    consistent: bool,
-    stages: &[&str],
-    symptom: &str,
-) -> String {
-    let v = if unit == "-" {
-        format!("{value:.3}")
-    } else {
-        format!("{value:.3} {unit}")
-    };
-    let pct = (100.0 * reduction).round();
-    let where_ = if stages.is_empty() {
-        String::new()
-    } else {
-        format!(
-            ", mostly in the {} stage(s)",
-            stages.join(", ").replace('_', "-")
-        )
-    };
-    if reduction >= MEANINGFUL_REDUCTION && !consistent {
-        format!(
-            "Adding {effect} ({v}) cuts the held-out error by {pct:.0} %, but not on every test left out: scatter between specimens does as much, so the data do not show it."
-        )
-    } else if reduction >= MEANINGFUL_REDUCTION {
-        format!(
-            "Adding {effect} ({v}) cuts the error on tests it was not fitted to by {pct:.0} %{where_}: {symptom}."
-        )
-    } else if reduction > 0.0 {
-        format!(
-            "Adding {effect} ({v}) improves the held-out error by only {pct:.0} %, no more than an extra free parameter gains on scatter: the data give no sign of it."
-        )
-    } else {
-        format!(
-            "Adding {effect} does not help on tests it was not fitted to (held-out error {:.0} % higher): the data give no sign of it.",
-            -pct
-        )
     }
 }
 
@@ -437,35 +285,6 @@ mod tests {
     }
 
     #[test]
-    fn a_gauss_newton_step_solves_a_linear_least_squares_problem() {
-        // Residuals r(u) = r0 + J u of two knobs over two tests, zero at u* = (0.3, -0.2):
-        // undamped, one step lands on u*; a test left out of the fit is not used.
-        let j = [[1.0, 2.0, 0.5], [0.0, 1.0, -1.0]];
-        let target = [0.3, -0.2];
-        let jac: Vec<Vec<Vec<f64>>> = (0..2)
-            .map(|k| vec![j[k].to_vec(), j[k].to_vec(), vec![1e9; 3]])
-            .collect();
-        let r0: Vec<f64> = (0..3)
-            .map(|i| -(j[0][i] * target[0] + j[1][i] * target[1]))
-            .collect();
-        let r = vec![r0.clone(), r0, vec![1e9; 3]];
-        let du = gauss_newton_step(&jac, &r, &[0, 1], 0.0);
-        assert!(
-            (du[0] - 0.3).abs() < 1e-12 && (du[1] + 0.2).abs() < 1e-12,
-            "{du:?}"
-        );
-        // ...where the linearised residuals vanish, and at no step they are r's RMS norm.
-        assert!(predicted_error(&jac, &r, &[0, 1], &du) < 1e-12);
-        let norm0 = r[0].iter().map(|x| x * x).sum::<f64>().sqrt();
-        assert!((predicted_error(&jac, &r, &[0, 1], &[0.0, 0.0]) - norm0).abs() < 1e-12);
-        // Damping shortens the step; residuals that do not move give no step.
-        let damped = gauss_newton_step(&jac, &r, &[0, 1], 0.5);
-        assert!(damped[0].abs() < 0.3 && damped[0] > 0.0, "{damped:?}");
-        let flat = vec![vec![vec![0.0; 3]; 3]; 2];
-        assert_eq!(gauss_newton_step(&flat, &r, &[0, 1], 0.01), vec![0.0, 0.0]);
-    }
-
-    #[test]
     fn the_mean_of_two_linear_curves_sampled_apart_is_their_midline() {
         // q = 1e9 e and q = 3e9 e (lateral -0.2 e and -0.4 e), the second on other strains:
         // linear interpolation is exact on lines, so the mean is q = 2e9 e, lateral -0.3 e.
@@ -490,45 +309,5 @@ mod tests {
         }
         // One curve is its own mean.
         assert_eq!(mean_curve(std::slice::from_ref(&a)), a);
-    }
-
-    #[test]
-    fn repaired_stages_need_a_real_cut_on_a_real_error() {
-        let b = [Some(0.05), Some(0.05), Some(0.005), Some(0.1), None];
-        let w = [Some(0.02), Some(0.045), Some(0.0), Some(0.07), Some(0.0)];
-        assert_eq!(repaired(&b, &w), vec!["elastic", "post_peak"]);
-        assert!((reduction(0.1, 0.04) - 0.6).abs() < 1e-12);
-        assert_eq!(reduction(0.0, 0.1), 0.0);
-        assert!((rms([3.0, 4.0]) - (12.5f64).sqrt()).abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_sentence_says_whether_to_add_the_effect() {
-        let yes = sentence(
-            "rolling",
-            0.15,
-            "-",
-            0.6,
-            true,
-            &["residual"],
-            "grains roll",
-        );
-        assert!(yes.contains("60 %") && yes.contains("residual") && yes.contains("grains roll"));
-        let lucky = sentence(
-            "rolling",
-            0.15,
-            "-",
-            0.6,
-            false,
-            &["residual"],
-            "grains roll",
-        );
-        assert!(lucky.contains("not on every test"), "{lucky}");
-        let meh = sentence("rolling", 0.15, "-", 0.1, true, &[], "grains roll");
-        assert!(meh.contains("no sign"), "{meh}");
-        let no = sentence("rolling", 0.0, "-", -0.3, false, &[], "grains roll");
-        assert!(no.contains("30 % higher"), "{no}");
-        assert!(consistent(&[0.1, 0.2], &[0.05, 0.19]));
-        assert!(!consistent(&[0.1, 0.2], &[0.05, 0.21]));
     }
 }

@@ -1,0 +1,330 @@
+//! The measured features of a compression curve that diagnose compares: the modulus, Poisson's
+//! ratio, the crack-damage stress and the dilatancy after it, the peak and its strain, the
+//! post-peak drop and the residual strength (docs/diagnosis.md, "Features").
+//!
+//! A model curve is read at the measured strains and both are smoothed the same way before
+//! the features are taken, so that a feature is one function of the curve on one grid, for
+//! the lab's curve and the model's alike: a residual then compares like with like. A feature
+//! the measured curve does not define (no lateral strain, no peak inside its window) is
+//! missing for that test and left out of the fit, not guessed.
+
+use crate::compare::campaign::CurveTest;
+use crate::compare::interpolate;
+use crate::lab::triaxial::CurvePoint;
+use serde::{Deserialize, Serialize};
+
+/// Features per test.
+pub const COUNT: usize = 8;
+
+/// The features, in order: name, unit and the curve stage (`compare::STAGES` index) it
+/// describes.
+pub const FEATURES: [(&str, &str, usize); COUNT] = [
+    ("e50", "GPa", 0),
+    ("poisson", "-", 0),
+    ("crack_damage_q", "MPa", 1),
+    ("dilatancy_rate", "-", 1),
+    ("peak_q", "MPa", 2),
+    ("peak_strain", "per mille", 2),
+    ("post_peak_drop", "-", 3),
+    ("residual_q", "MPa", 4),
+];
+
+/// The post-peak drop is read this far past the peak (axial strain).
+pub const DROP_STRAIN: f64 = 2e-3;
+/// A measured peak counts as reached when q falls at least this fraction below it later in
+/// the window; else the peak features are missing.
+pub const PEAK_FALL: f64 = 0.03;
+/// Half width of the moving average (points) that smooths both curves before the features
+/// are read: five points cut the measurement noise on a peak by about 2.2; a sharp peak is
+/// rounded too, by the same rule on the lab's curve and the model's, so it cancels in a
+/// residual.
+pub const SMOOTH_HALF: usize = 2;
+
+/// One test's features; `None` where the curve does not define one.
+pub type Values = [Option<f64>; COUNT];
+
+/// A curve on the measured strains: axial strain, q (Pa) and the lateral strain when there is
+/// one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sampled {
+    /// Axial strain (the measured one's).
+    pub strain: Vec<f64>,
+    /// Deviatoric stress, Pa.
+    pub q: Vec<f64>,
+    /// Lateral strain (contraction positive).
+    pub lateral: Option<Vec<f64>>,
+}
+
+/// The measured curve as it is.
+pub fn measured(t: &CurveTest) -> Sampled {
+    Sampled {
+        strain: t.strain.clone(),
+        q: t.q.clone(),
+        lateral: t.lateral.clone(),
+    }
+}
+
+/// A model curve read at the measured test's strains (linear interpolation, held at the
+/// ends); the lateral strain only where the measurement has one.
+pub fn resample(t: &CurveTest, model: &[CurvePoint]) -> Sampled {
+    let e: Vec<f64> = model.iter().map(|p| p.axial_strain).collect();
+    let q: Vec<f64> = model.iter().map(|p| p.q()).collect();
+    let l: Vec<f64> = model.iter().map(|p| p.lateral_strain).collect();
+    Sampled {
+        strain: t.strain.clone(),
+        q: t.strain.iter().map(|&x| interpolate(&e, &q, x)).collect(),
+        lateral: t
+            .lateral
+            .as_ref()
+            .map(|_| t.strain.iter().map(|&x| interpolate(&e, &l, x)).collect()),
+    }
+}
+
+/// A centred moving average of `SMOOTH_HALF` points each side (fewer at the ends); the first
+/// point, the consolidated state, is kept as it is.
+pub fn smooth(y: &[f64]) -> Vec<f64> {
+    let n = y.len();
+    (0..n)
+        .map(|i| {
+            if i == 0 {
+                return y[0];
+            }
+            let h = SMOOTH_HALF.min(i).min(n - 1 - i);
+            let s: f64 = y[i - h..=i + h].iter().sum();
+            s / (2 * h + 1) as f64
+        })
+        .collect()
+}
+
+/// Which features a measured curve defines (the mask every model run of the test is read
+/// with): the peak features need a peak inside the window, the lateral ones a lateral strain
+/// and, for the crack-damage pair, a turn of the volumetric strain.
+pub fn defined(c: &Sampled) -> [bool; COUNT] {
+    let v = extract(c);
+    let mut m = [false; COUNT];
+    for (k, x) in v.iter().enumerate() {
+        m[k] = x.is_some();
+    }
+    m
+}
+
+/// The features of a curve (smoothed first).
+pub fn extract(c: &Sampled) -> Values {
+    let mut out: Values = [None; COUNT];
+    let n = c.strain.len();
+    if n < 5 {
+        return out;
+    }
+    let e = &c.strain;
+    let q = smooth(&c.q);
+    let ip = crate::compare::peak_index(&q);
+    let (q0, qp) = (q[0], q[ip]);
+    // A curve that never rises above its start (or holds a NaN) defines nothing.
+    if qp.partial_cmp(&q0) != Some(std::cmp::Ordering::Greater) {
+        return out;
+    }
+    let reached = q[ip..]
+        .iter()
+        .any(|&x| x < qp - PEAK_FALL * (qp - q0).max(qp.abs()));
+    // The secant at half the peak (of the largest q in the window when the peak is not
+    // reached: the same rule on both curves).
+    let half = q0 + 0.5 * (qp - q0);
+    let lat = c.lateral.as_ref().map(|l| smooth(l));
+    if let Some(k) = (1..=ip).find(|&k| q[k] >= half) {
+        let f = if q[k] > q[k - 1] {
+            (half - q[k - 1]) / (q[k] - q[k - 1])
+        } else {
+            1.0
+        };
+        let ea = e[k - 1] + f * (e[k] - e[k - 1]) - e[0];
+        if ea > 0.0 {
+            out[0] = Some((half - q0) / ea / 1e9);
+            if let Some(l) = &lat {
+                let el = l[k - 1] + f * (l[k] - l[k - 1]) - l[0];
+                out[1] = Some(-el / ea);
+            }
+        }
+    }
+    if let Some(l) = &lat {
+        // Area strain, contraction positive: it rises while the specimen compacts and turns
+        // where dilation takes over, the crack-damage point.
+        let v: Vec<f64> = e
+            .iter()
+            .zip(l)
+            .map(|(&a, &b)| 1.0 - (1.0 - a) * (1.0 - b))
+            .collect();
+        let icd = crate::compare::peak_index(&v);
+        let span = v.iter().fold(0.0f64, |a, x| a.max(x.abs())).max(1e-12);
+        if icd > 0 && icd + 2 < n && v[n - 1] < v[icd] - 0.05 * span {
+            out[2] = Some(q[icd] / 1e6);
+            out[3] = Some((v[icd] - v[n - 1]) / (e[n - 1] - e[icd]));
+        }
+    }
+    if reached {
+        out[4] = Some(qp / 1e6);
+        out[5] = Some(e[ip] * 1e3);
+        let at = (e[ip] + DROP_STRAIN).min(e[n - 1]);
+        if at - e[ip] >= 0.5 * DROP_STRAIN {
+            out[6] = Some((qp - interpolate(e, &q, at)) / qp);
+        }
+        let tail = (n / 10).max(1);
+        out[7] = Some(q[n - tail..].iter().sum::<f64>() / tail as f64 / 1e6);
+    }
+    out
+}
+
+/// The features of a curve read under a measured curve's mask: the model's value where the
+/// measurement defines the feature (`None` where the model's curve does not), nothing else.
+pub fn masked(c: &Sampled, mask: &[bool; COUNT]) -> Values {
+    let v = extract_unmasked(c);
+    let mut out: Values = [None; COUNT];
+    for k in 0..COUNT {
+        if mask[k] {
+            out[k] = v[k];
+        }
+    }
+    out
+}
+
+/// Like [`extract`], but with the peak features read even when the curve's peak is at the
+/// window's end: a model that has not yet peaked where the lab's curve has is a large
+/// residual, not a missing one.
+fn extract_unmasked(c: &Sampled) -> Values {
+    let mut v = extract(c);
+    if v[4].is_none() && c.strain.len() >= 5 {
+        let e = &c.strain;
+        let q = smooth(&c.q);
+        let n = e.len();
+        let ip = crate::compare::peak_index(&q);
+        let qp = q[ip];
+        if qp > q[0] {
+            v[4] = Some(qp / 1e6);
+            v[5] = Some(e[ip] * 1e3);
+            let at = (e[ip] + DROP_STRAIN).min(e[n - 1]);
+            v[6] = Some(if at > e[ip] {
+                (qp - interpolate(e, &q, at)) / qp
+            } else {
+                0.0
+            });
+            let tail = (n / 10).max(1);
+            v[7] = Some(q[n - tail..].iter().sum::<f64>() / tail as f64 / 1e6);
+        }
+    }
+    v
+}
+
+/// The measurement noise of a curve, one standard deviation per point, of q (Pa) and of the
+/// lateral strain: from the second differences, whose spread is sqrt(6) times a white noise's
+/// and little else on a curve sampled finely; the median absolute value keeps the stress drops
+/// of bond breakage from counting as noise.
+pub fn roughness(c: &Sampled) -> (f64, Option<f64>) {
+    fn sd(y: &[f64]) -> f64 {
+        if y.len() < 4 {
+            return 0.0;
+        }
+        let mut d: Vec<f64> = y[1..]
+            .windows(3)
+            .map(|w| (w[0] - 2.0 * w[1] + w[2]).abs())
+            .collect();
+        d.sort_by(f64::total_cmp);
+        let med = d[d.len() / 2];
+        med / 0.6745 / 6f64.sqrt()
+    }
+    (sd(&c.q), c.lateral.as_ref().map(|l| sd(l)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A curve with known features: linear to a peak of 10 MPa at 5 per mille (E 2 GPa),
+    /// lateral strain -0.25 e (Poisson 0.25) until the volumetric strain turns at 8 MPa, then
+    /// -2 per unit axial strain (dilating at 1); after the peak a fall of 3 MPa per per mille to a 4 MPa plateau.
+    fn curve() -> Sampled {
+        let n = 241;
+        let strain: Vec<f64> = (0..n).map(|i| 1.2e-2 * i as f64 / (n - 1) as f64).collect();
+        let q: Vec<f64> = strain
+            .iter()
+            .map(|&e| {
+                if e <= 5e-3 {
+                    2e9 * e
+                } else {
+                    (10e6 - 3e9 * (e - 5e-3)).max(4e6)
+                }
+            })
+            .collect();
+        let lateral: Vec<f64> = strain
+            .iter()
+            .map(|&e| {
+                let ecd = 4e-3;
+                if e <= ecd {
+                    -0.25 * e
+                } else {
+                    -0.25 * ecd - 2.0 * (e - ecd)
+                }
+            })
+            .collect();
+        Sampled {
+            strain,
+            q,
+            lateral: Some(lateral),
+        }
+    }
+
+    #[test]
+    fn the_features_of_a_piecewise_linear_curve_are_its_closed_forms() {
+        let v = extract(&curve());
+        let f = |k: usize| v[k].unwrap();
+        assert!((f(0) - 2.0).abs() < 0.01, "E50 {:?}", v[0]);
+        assert!((f(1) - 0.25).abs() < 0.005, "nu {:?}", v[1]);
+        // The volumetric strain turns where its rate e + l (small strains) changes sign:
+        // at 4 per mille, where q is 8 MPa.
+        assert!((f(2) - 8.0).abs() < 0.15, "cd {:?}", v[2]);
+        // After it the area strain falls at 2 - 1 per unit axial strain, less the
+        // second-order terms of 1 - (1 - e)(1 - l) (about 3 % at these strains).
+        assert!((f(3) - 1.0).abs() < 0.05, "dilatancy {:?}", v[3]);
+        // Smoothing rounds the sharp peak to the mean of its five points (spacing 5e-5:
+        // 9.8, 9.9, 10, 9.85, 9.7 MPa): the same rule on the model's curve, so it cancels in
+        // a residual.
+        assert!((f(4) - 9.85).abs() < 1e-6, "peak {:?}", v[4]);
+        assert!((f(5) - 5.0).abs() < 0.1, "peak strain {:?}", v[5]);
+        // 2 per mille past the peak q has fallen 3 MPa per per mille to the 4 MPa plateau.
+        // (Both ends of the drop are smoothed: 1 - 4/10 within a few per cent.)
+        assert!((f(6) - 0.6).abs() < 0.03, "drop {:?}", v[6]);
+        assert!((f(7) - 4.0).abs() < 0.01, "residual {:?}", v[7]);
+    }
+
+    #[test]
+    fn a_curve_that_has_not_peaked_has_no_peak_features_and_no_lateral_ones_without_lateral() {
+        let mut c = curve();
+        let keep = c.strain.iter().filter(|&&e| e <= 4.5e-3).count();
+        c.strain.truncate(keep);
+        c.q.truncate(keep);
+        c.lateral = None;
+        let v = extract(&c);
+        assert!(v[0].is_some());
+        for (k, x) in v.iter().enumerate().skip(1) {
+            assert!(x.is_none(), "feature {k}: {x:?}");
+        }
+        // Under a mask that asks for the peak, a model curve that has not peaked gives its
+        // largest q, a residual rather than a gap.
+        let mut mask = [false; COUNT];
+        mask[4] = true;
+        assert!(masked(&c, &mask)[4].unwrap() > 8.0);
+    }
+
+    #[test]
+    fn the_roughness_of_a_smooth_curve_plus_white_noise_is_the_noise() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut c = curve();
+        let sigma = 0.1e6;
+        for q in c.q.iter_mut().skip(1) {
+            // Box-Muller from two uniforms.
+            let (u1, u2): (f64, f64) = (rng.random::<f64>().max(1e-12), rng.random());
+            *q += sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+        }
+        let (sq, _) = roughness(&c);
+        assert!((sq / sigma - 1.0).abs() < 0.2, "{sq}");
+    }
+}

@@ -1,0 +1,20 @@
+//! The statistics of `dem-cli diagnose`: which registered effect the model lacks, judged
+//! against the campaign's own noise with the base knobs projected out (docs/diagnosis.md).
+//!
+//! The pipeline, one module a stage: [`features`] reads each curve's modulus, Poisson's
+//! ratio, crack-damage stress, dilatancy, peak, drop and residual; [`noise`] estimates their
+//! covariance (packing scatter from the paired replicas with a shipped prior, measurement
+//! noise from the curves' roughness); [`signatures`] holds the linear model around the
+//! calibrated baseline (knob Jacobian, each effect's signature) in whitened form, knobs
+//! projected out; [`decision`] turns it into `effect`, `none` or `undecided`, with thresholds
+//! from a bootstrap of noise-only campaigns; [`report`] is the typed diagnose.json. [`curve`]
+//! keeps the pointwise curve score that the baseline's calibration minimises.
+
+pub mod curve;
+pub mod decision;
+pub mod features;
+pub mod noise;
+pub mod report;
+pub mod signatures;
+
+pub use curve::{assess, mean_curve, reduction, rms, score, Score};
