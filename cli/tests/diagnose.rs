@@ -1,8 +1,9 @@
 //! `dem-cli diagnose` through the binary, at coarse resolution (Rmin 2 mm, about 300 disks),
 //! on the committed campaigns of fixtures/hidden-effect (made by its make.py on other packing
 //! seeds, with noise): the campaign made without any effect is decided `none`, with every
-//! effect tried and the report agreeing with its own numbers; on the campaign made with
-//! rolling resistance, rolling has the strongest evidence and is not ruled out; bad input (an
+//! effect tried and the report agreeing with its own numbers; on a campaign made with rolling
+//! resistance on shifted base parameters, the decision is rolling and its fitted point
+//! verifies; bad input (an
 //! unknown effect, a value out of range, a single-test campaign, replicas out of range or
 //! too few without a prior, a campaign without the features the fit needs) is refused with
 //! exit code 2 before any folder is made; a diagnosis on two replicas and two threads, and the
@@ -147,39 +148,41 @@ fn regression_on_the_campaign_made_without_an_effect_the_decision_is_none() {
     assert!(!dir.join("out/checkpoint.bin").exists());
 }
 
-/// The campaign made with rolling resistance (truth in truth.toml: 0.3): rolling carries the
-/// strongest evidence, the data need an effect (no-effect is ruled out) and rolling is not
-/// ruled out; with an effect decided it is rolling, verified by a run at its fitted point.
+/// The campaign made with rolling resistance on shifted base parameters
+/// (fixtures/hidden-effect/shifted, truth rolling 0.3963, every test peaking inside its 1.6 %
+/// window): the decision is rolling, the only effect not ruled out, at a strength near the
+/// truth, and the verification run at the fitted point removes most of the misfit it was
+/// predicted to remove.
 #[test]
-fn on_the_rolling_campaign_rolling_has_the_strongest_evidence_and_is_not_ruled_out() {
-    let truth = std::fs::read_to_string(fixture("truth.toml")).unwrap();
+fn on_the_shifted_rolling_campaign_the_decision_is_rolling_and_the_fitted_point_verifies() {
+    let truth = std::fs::read_to_string(fixture("shifted/truth.toml")).unwrap();
     assert!(
-        truth.contains("file = \"rolling-pack101.csv\"\neffect = \"rolling\"\nvalue = 0.3"),
+        truth.contains("file = \"rolling-s901.csv\"\neffect = \"rolling\"\nvalue = 0.3963"),
         "the fixture's truth changed: {truth}"
     );
     let dir = scratch("rolling");
     let d = diagnose(
-        &fixture("rolling-pack101.csv"),
+        &fixture("shifted/rolling-s901.csv"),
         &dir.join("out"),
         &["--replicas", "4"],
     );
+    assert_eq!(d["decision"], "effect", "{}", d["verdict"]);
+    assert_eq!(d["recommended"], "rolling", "{}", d["verdict"]);
+    assert_eq!(d["not_ruled_out"], serde_json::json!(["rolling"]));
     let first = &d["ranking"][0];
-    assert_eq!(first["effect"], "rolling", "{}", d["verdict"]);
-    assert_ne!(d["decision"], "none", "{}", d["verdict"]);
-    let nr = d["not_ruled_out"].as_array().unwrap();
-    assert!(nr.iter().any(|x| x == "rolling"), "{nr:?}");
-    assert!(!nr.iter().any(|x| x == "none"), "{nr:?}");
-    if d["decision"] == "effect" {
-        assert_eq!(d["recommended"], "rolling");
-        let v = &d["verification"];
-        assert!(f(&v["chi2_achieved"]) < f(&v["chi2_baseline"]), "{v}");
-    }
-    // The fitted strength is inside the range the truth was drawn from.
+    assert_eq!(first["effect"], "rolling");
+    // Within the useful range's half width (0.25) of the truth.
     assert!(
-        (0.05..=0.75).contains(&f(&first["value"])),
+        (f(&first["value"]) - 0.3963).abs() <= 0.25,
         "{}",
         first["value"]
     );
+    let v = &d["verification"];
+    assert!(
+        f(&v["achieved_reduction"]) >= 0.5 * f(&v["predicted_reduction"]),
+        "{v}"
+    );
+    assert!(f(&v["error"]) < f(&v["error_baseline"]), "{v}");
     // The printed compare command loads the four saved replicas (packing again with the
     // best model's emod would give other specimens), so it scores the best model exactly as
     // the diagnosis's own best/ report did.

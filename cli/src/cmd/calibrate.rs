@@ -188,7 +188,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         knobs,
         start,
         budget: a.budget,
-        strain_rate: c.strain_rate,
+        strain_rate: c.rate(),
         output_every: c.output_every,
         max_strain: c.max_strain,
         precision_f32: a.run.precision == crate::args::Precision::F32,

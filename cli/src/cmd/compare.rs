@@ -17,9 +17,11 @@ pub struct CampaignArgs {
     /// Use only this test (repeatable; default: every test in the files).
     #[arg(long = "test", value_name = "NAME")]
     pub tests: Vec<String>,
-    /// Axial strain rate of the model runs, 1/s (a DEM run is not at the lab's rate).
-    #[arg(long, value_name = "1/S", default_value_t = DEFAULT_STRAIN_RATE)]
-    pub strain_rate: f64,
+    /// Axial strain rate of the model runs, 1/s (a DEM run is not at the lab's rate; default
+    /// 0.125, and 0.5 for diagnose, whose some 120 model runs would otherwise take hours:
+    /// docs/diagnosis.md shows the peak moves by at most 1.3 % when it halves).
+    #[arg(long, value_name = "1/S")]
+    pub strain_rate: Option<f64>,
     /// Axial strain between the model's curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
@@ -32,13 +34,18 @@ pub struct CampaignArgs {
 impl CampaignArgs {
     /// Checks the run flags.
     pub fn validate(&self) -> Result<()> {
-        check_rates(self.strain_rate, self.output_every, self.max_strain)
+        check_rates(self.rate(), self.output_every, self.max_strain)
+    }
+
+    /// The strain rate of the model runs: the flag's, or compare's and calibrate's default.
+    pub fn rate(&self) -> f64 {
+        self.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE)
     }
 
     /// How each model run goes, with the run flags' precision and seed.
     pub fn settings(&self, run: &RunArgs) -> RunSettings {
         RunSettings {
-            strain_rate: self.strain_rate,
+            strain_rate: self.rate(),
             output_every: self.output_every,
             precision: run.precision,
             seed: run.seed,
@@ -139,7 +146,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     )?;
     bar.finish_and_clear();
     let settings_json = serde_json::json!({
-        "strain_rate_per_s": c.strain_rate,
+        "strain_rate_per_s": c.rate(),
         "output_every": c.output_every,
         "max_strain_scalar_runs": c.max_strain,
         "precision": a.run.precision.name(),

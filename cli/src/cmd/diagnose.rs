@@ -104,6 +104,10 @@ pub struct DiagnoseArgs {
     pub noise_prior: NoisePrior,
 }
 
+/// diagnose's default strain rate of the model runs, 1/s: four times compare's, since a
+/// diagnosis is some 120 model runs; halving it moves the peak by at most 1.3 % at Rmin 2.0
+/// and 1.0 mm (docs/diagnosis.md), inside the halving rule's 2 %.
+pub const DEFAULT_STRAIN_RATE: f64 = 0.5;
 /// Default of `--campaign-replicas`.
 pub const DEFAULT_CAMPAIGN_REPLICAS: usize = 4;
 /// Largest `--campaign-replicas`.
@@ -472,7 +476,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         start,
         candidates,
         budget: a.budget,
-        strain_rate: c.strain_rate,
+        strain_rate: c.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE),
         output_every: c.output_every,
         precision_f32: a.run.precision == crate::args::Precision::F32,
         seed: a.run.seed,
@@ -1429,7 +1433,7 @@ fn finish(
     println!("decision: {} — {verdict}", v.decision.name());
     println!("not ruled out: {}", ruled_in.join(", "));
     println!(
-        "baseline: error {:.4} -> {:.4} calibrated; misfit of {} features {:.1} with the knobs refitted (noise-only campaigns: 95 % below {:.1} left, a claim needs a drop of {:.1})",
+        "baseline: error {:.4} -> {:.4} calibrated; misfit of {} features {:.1} with the knobs refitted (99 % of noise-only campaigns leave less than {:.1}; a claim needs a drop of {:.1})",
         d.start_error, d.baseline_error, a.slots.len(), v.chi2_baseline, th.unexplained, th.false_alarm
     );
     println!(
