@@ -912,16 +912,7 @@ fn analyse(
     let held_out = problem.held_out();
     let confusion = problem.predicted_confusion(&space, &thresholds, job.seed ^ CONFUSION_SEED);
     let ne = problem.signatures.len();
-    let ju = |e: usize| {
-        let g = &space.grids[e];
-        (0..g.len())
-            .min_by(|&a, &c| {
-                (g[a] - problem.useful_max[e])
-                    .abs()
-                    .total_cmp(&(g[c] - problem.useful_max[e]).abs())
-            })
-            .unwrap_or(0)
-    };
+    let ju = |e: usize| space.nearest(e, problem.useful_max[e]);
     let cosines = (0..ne)
         .map(|a| (0..ne).map(|c| space.cosine(a, ju(a), c, ju(c))).collect())
         .collect();

@@ -191,7 +191,6 @@ impl Problem {
             .map(|f| base.chi2 - f.chi2)
             .fold(0.0f64, f64::max);
         let none_out = largest_drop > th.false_alarm;
-        let last = GRID - 1;
         let power = (th.false_alarm.max(0.0).sqrt() + POWER_Z).powi(2);
         let mut evidence = Vec::with_capacity(ne);
         let mut not_ruled_out: Vec<Option<usize>> = Vec::new();
@@ -214,14 +213,7 @@ impl Problem {
             let detectable = (0..GRID)
                 .find(|&j| space.strength_signal(e, j) >= power)
                 .map(|j| grid[j]);
-            // The grid point nearest the useful maximum.
-            let ju = (0..GRID)
-                .min_by(|&a, &c| {
-                    (grid[a] - self.useful_max[e])
-                        .abs()
-                        .total_cmp(&(grid[c] - self.useful_max[e]).abs())
-                })
-                .unwrap_or(last);
+            let ju = space.nearest(e, self.useful_max[e]);
             evidence.push(Evidence {
                 chi2_drop: base.chi2 - fits[e].chi2,
                 strength: fits[e].strength,
@@ -273,15 +265,7 @@ impl Problem {
             let signal = match truth {
                 None => DVector::zeros(n),
                 Some(e) => {
-                    let grid = &space.grids[e];
-                    let target = CONFUSION_STRENGTH * self.useful_max[e];
-                    let j = (0..GRID)
-                        .min_by(|&a, &c| {
-                            (grid[a] - target)
-                                .abs()
-                                .total_cmp(&(grid[c] - target).abs())
-                        })
-                        .unwrap_or(0);
+                    let j = space.nearest(e, CONFUSION_STRENGTH * self.useful_max[e]);
                     space.signature(e, j).clone()
                 }
             };
@@ -309,7 +293,6 @@ impl Problem {
     pub fn held_out(&self) -> Vec<(f64, Vec<f64>)> {
         let tests: Vec<usize> = {
             let mut t = self.test_of.clone();
-            t.dedup();
             t.sort();
             t.dedup();
             t

@@ -231,6 +231,14 @@ impl Space {
         }
     }
 
+    /// The grid point of effect `e` nearest strength `s` (the first of two equally near).
+    pub fn nearest(&self, e: usize, s: f64) -> usize {
+        let g = &self.grids[e];
+        (0..g.len())
+            .min_by(|&a, &c| (g[a] - s).abs().total_cmp(&(g[c] - s).abs()))
+            .unwrap_or(0)
+    }
+
     /// The whitened signature of effect `e` at grid point `j`.
     pub fn signature(&self, e: usize, j: usize) -> &DVector<f64> {
         &self.profiles[e][j].0
