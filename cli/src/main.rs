@@ -32,7 +32,7 @@ enum Command {
     Compare(dem_cli::cmd::compare::CompareArgs),
     /// Fit base micro-parameters to a measured campaign (COBYLA on compare's error).
     Calibrate(dem_cli::cmd::calibrate::CalibrateArgs),
-    /// Which physical effect the model lacks: calibrate, then rank every effect on held-out tests.
+    /// Which physical effect the model lacks: effect, none or undecided against the noise, and the next test to run.
     Diagnose(dem_cli::cmd::diagnose::DiagnoseArgs),
     /// Run one test for several values of a micro-parameter and tabulate the response.
     Sweep(dem_cli::cmd::sweep::SweepArgs),

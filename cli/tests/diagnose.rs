@@ -3,9 +3,11 @@
 //! seeds, with noise): the campaign made without any effect is decided `none`, with every
 //! effect tried and the report agreeing with its own numbers; on a campaign made with rolling
 //! resistance on shifted base parameters, the decision is rolling and its fitted point
-//! verifies; bad input (an
+//! verifies; the next test asked for on a campaign at one rate widens every gap and, for a
+//! rate-dependent strength, is best at another rate; bad input (an
 //! unknown effect, a value out of range, a single-test campaign, replicas out of range or
-//! too few without a prior, a campaign without the features the fit needs) is refused with
+//! too few without a prior, a campaign without the features the fit needs, a next-test grid
+//! with an unknown kind, a value out of range or no test to add) is refused with
 //! exit code 2 before any folder is made; a diagnosis on two replicas and two threads, and the
 //! same on one thread killed with SIGKILL and resumed, give the same bytes; tests that carry
 //! their own strain rate are run at it.
@@ -82,10 +84,19 @@ fn f(v: &serde_json::Value) -> f64 {
 fn regression_on_the_campaign_made_without_an_effect_the_decision_is_none() {
     let dir = scratch("none");
     // diagnose's default at this resolution: four replica specimens, packed by it.
+    // The next test's grid cut to triaxial tests at 8 MPa and at 4 x the lab's rate: the
+    // campaign's 1, 2 and 4 MPa at 2 /s and 8 MPa at both rates.
     let d = diagnose(
         &fixture("none-pack101.csv"),
         &dir.join("out"),
-        &["--replicas", "4"],
+        &[
+            "--replicas",
+            "4",
+            "--next-test-kinds",
+            "triaxial",
+            "--next-test-confining",
+            "8",
+        ],
     );
     assert_eq!(d["replicas"].as_u64(), Some(4));
     assert_eq!(d["decision"], "none", "{}", d["verdict"]);
@@ -146,6 +157,89 @@ fn regression_on_the_campaign_made_without_an_effect_the_decision_is_none() {
     }
     assert!(dir.join("out/best/report.json").is_file());
     assert!(!dir.join("out/checkpoint.bin").exists());
+    next_test_on_a_campaign_at_one_rate(&d);
+}
+
+/// The next test of a `none` at one strain rate: rate_strength cannot have been seen (at one
+/// rate a rate-dependent strength is a stronger bond, which the knobs reproduce), so a test is
+/// asked for; joining a test to the campaign can only widen every gap (a fit to more data
+/// leaves at least the misfit it left on the old); and the tests that separate rate_strength
+/// from no effect best are at another rate, not at another confining stress.
+fn next_test_on_a_campaign_at_one_rate(d: &serde_json::Value) {
+    let nt = &d["next_test"];
+    assert!(nt.is_object(), "a none without power asks for a test: {d}");
+    let cands: Vec<&str> = nt["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap())
+        .collect();
+    assert_eq!(cands[0], "none");
+    assert!(cands.contains(&"rate_strength"), "{cands:?}");
+    let grid = nt["grid"].as_array().unwrap();
+    let names: Vec<&str> = grid.iter().map(|t| t["test"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        [
+            "triaxial-1MPa-rate2",
+            "triaxial-2MPa-rate2",
+            "triaxial-4MPa-rate2",
+            "triaxial-8MPa",
+            "triaxial-8MPa-rate2"
+        ]
+    );
+    let today = &nt["today"];
+    let gap = |t: &serde_json::Value, truth: &str, other: &str| -> f64 {
+        t["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["truth"] == truth && p["taken_for"] == other)
+            .map(|p| f(&p["chi2"]))
+            .unwrap()
+    };
+    for t in grid {
+        for p in today["pairs"].as_array().unwrap() {
+            let (a, b) = (
+                p["truth"].as_str().unwrap(),
+                p["taken_for"].as_str().unwrap(),
+            );
+            assert!(
+                gap(t, a, b) >= f(&p["chi2"]) - 1e-6,
+                "{}: {a} -> {b} narrowed",
+                t["test"]
+            );
+        }
+        assert!(f(&t["pairs_told_apart"]) >= f(&today["pairs_told_apart"]) - 1e-9);
+    }
+    let at_rate = |factor: f64| -> Vec<f64> {
+        grid.iter()
+            .filter(|t| f(&t["rate_factor"]) == factor)
+            .map(|t| gap(t, "rate_strength", "none"))
+            .collect()
+    };
+    let (faster, same) = (at_rate(4.0), at_rate(1.0));
+    let lo = faster.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = same.iter().copied().fold(0.0, f64::max);
+    assert!(
+        lo > hi,
+        "rate_strength vs none: at 4 x the rate {faster:?}, at the lab's {same:?}"
+    );
+    let best = nt["test"].as_str().unwrap();
+    assert!(names.contains(&best), "{best}");
+    let template = nt["template"].as_str().unwrap();
+    assert!(
+        template.starts_with("test,kind,confining_mpa,axial_strain,"),
+        "{template}"
+    );
+    assert!(
+        template.contains(&format!("\n{best},triaxial,")),
+        "{template}"
+    );
+    assert!(nt["sentence"]
+        .as_str()
+        .unwrap()
+        .starts_with("run a triaxial test at "));
 }
 
 /// The campaign made with rolling resistance on shifted base parameters
@@ -266,6 +360,39 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
         &c,
         &["--replicas", "2", "3 to 64 with --noise-prior none"],
     );
+    refused(
+        &["--next-test-kinds", "shear"],
+        &c,
+        &["--next-test-kinds", "shear", "uniaxial, triaxial"],
+    );
+    refused(
+        &["--next-test-kinds", "twhc"],
+        &c,
+        &["--next-test-kinds", "twhc", "cannot be asked for yet"],
+    );
+    refused(
+        &["--next-test-confining", "0"],
+        &c,
+        &["--next-test-confining (MPa)", "(0, 100] MPa"],
+    );
+    refused(
+        &["--next-test-rates", "5000"],
+        &c,
+        &["--next-test-rates", "5000", "the lab's rate of 0.5 /s"],
+    );
+    // Every test of this grid is one the campaign has: nothing the model could add.
+    refused(
+        &[
+            "--next-test-kinds",
+            "triaxial",
+            "--next-test-confining",
+            "1,2",
+            "--next-test-rates",
+            "1",
+        ],
+        &c,
+        &["at least one test the campaign does not already have"],
+    );
     // The campaign cut before its peaks and without its lateral strain: one feature per test
     // (the modulus), too few to project five knobs out of.
     let text = std::fs::read_to_string(&c).unwrap();
@@ -294,6 +421,8 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
 fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
     let dir = scratch("resume");
     let c = fixture("rolling-pack101.csv");
+    // A one-test grid, so that a next test's runs (if the decision asks for one) are
+    // resumed too.
     let small = [
         "--candidates",
         "rolling",
@@ -301,6 +430,10 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
         "7",
         "--replicas",
         "2",
+        "--next-test-kinds",
+        "uniaxial",
+        "--next-test-rates",
+        "4",
     ];
     let whole = dir.join("whole");
     let mut two = args(&c, &whole, &small);

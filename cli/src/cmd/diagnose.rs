@@ -22,6 +22,7 @@ use crate::compare::{
 };
 use crate::diagnose::decision::{self, Decision, Problem};
 use crate::diagnose::features::{self, Sampled, Values, FEATURES};
+use crate::diagnose::next_test::{self, GridTest, TestKind};
 use crate::diagnose::noise::{self, Slot};
 use crate::diagnose::report as rep;
 use crate::diagnose::signatures::Signature;
@@ -102,6 +103,155 @@ pub struct DiagnoseArgs {
     /// few replicas) or `none` (the replicas alone: needs --replicas 3 or more).
     #[arg(long, value_name = "PRIOR", default_value = "preset")]
     pub noise_prior: NoisePrior,
+    /// Kinds of lab test the next test is chosen from, when the decision asks for one
+    /// (`undecided`, or `none` without the power to have seen an effect): uniaxial, triaxial.
+    #[arg(
+        long,
+        value_name = "K1,K2",
+        value_delimiter = ',',
+        default_value = "uniaxial,triaxial"
+    )]
+    pub next_test_kinds: Vec<String>,
+    /// Confining stresses of the triaxial tests the next test is chosen from, MPa.
+    #[arg(
+        long,
+        value_name = "MPA,...",
+        value_delimiter = ',',
+        default_value = "3,8"
+    )]
+    pub next_test_confining: Vec<f64>,
+    /// Strain rates the next test is chosen from, as multiples of the lab's rate (the
+    /// campaign's slowest test's): a second rate is what tells a rate-dependent strength from
+    /// a stronger one.
+    #[arg(
+        long,
+        value_name = "F1,F2",
+        value_delimiter = ',',
+        default_value = "1,4"
+    )]
+    pub next_test_rates: Vec<f64>,
+    /// Do not look for a next test (saves its model runs: about 10 per grid test).
+    #[arg(long)]
+    pub no_next_test: bool,
+}
+
+/// Largest confining stress of a next test, MPa (the presets' calibrated range ends near 10).
+pub const MAX_NEXT_CONFINING_MPA: f64 = 100.0;
+/// Largest rate factor of a next test.
+pub const MAX_RATE_FACTOR: f64 = 100.0;
+
+/// The next test's grid from the flags: the tests the campaign does not have, refused
+/// before any run when a flag is out of range or nothing is left.
+fn next_grid(a: &DiagnoseArgs, tests: &[CurveTest], model_rate: f64) -> Result<Vec<GridTest>> {
+    if a.no_next_test {
+        return Ok(Vec::new());
+    }
+    let mut kinds = Vec::new();
+    for k in &a.next_test_kinds {
+        let kind =
+            match k.trim() {
+                "uniaxial" => TestKind::Uniaxial,
+                "triaxial" => TestKind::Triaxial,
+                "twhc" => return Err(CliError::bad(
+                    "--next-test-kinds",
+                    k,
+                    "uniaxial, triaxial (a TWHC test cannot be asked for yet: docs/diagnosis.md)",
+                )),
+                _ => return Err(CliError::bad("--next-test-kinds", k, "uniaxial, triaxial")),
+            };
+        if !kinds.contains(&kind) {
+            kinds.push(kind);
+        }
+    }
+    for &c in &a.next_test_confining {
+        if !(c.is_finite() && c > 0.0 && c <= MAX_NEXT_CONFINING_MPA) {
+            return Err(CliError::bad(
+                "--next-test-confining (MPa)",
+                c,
+                &format!("(0, {MAX_NEXT_CONFINING_MPA}] MPa, comma-separated"),
+            ));
+        }
+    }
+    let lab = tests
+        .iter()
+        .map(|t| t.strain_rate.unwrap_or(model_rate))
+        .fold(f64::INFINITY, f64::min);
+    for &f in &a.next_test_rates {
+        if !(f.is_finite() && f > 0.0 && f <= MAX_RATE_FACTOR && f * lab <= 1000.0) {
+            return Err(CliError::bad(
+                "--next-test-rates",
+                f,
+                &format!(
+                    "(0, {}] x the lab's rate of {lab} /s (a model rate of at most 1000 /s)",
+                    MAX_RATE_FACTOR.min(1000.0 / lab)
+                ),
+            ));
+        }
+    }
+    let existing: Vec<(TestKind, f64, f64)> = tests
+        .iter()
+        .map(|t| {
+            let k = match t.kind {
+                campaign::Kind::Uniaxial => TestKind::Uniaxial,
+                _ => TestKind::Triaxial,
+            };
+            (k, t.confining, t.strain_rate.unwrap_or(model_rate))
+        })
+        .collect();
+    let grid = next_test::Grid {
+        kinds,
+        confining: a.next_test_confining.iter().map(|c| c * 1e6).collect(),
+        rate_factors: a.next_test_rates.clone(),
+    };
+    let out = next_test::tests(&grid, &existing, lab);
+    if out.is_empty() {
+        return Err(CliError::bad(
+            "--next-test-kinds / --next-test-confining / --next-test-rates",
+            format!(
+                "{} / {} / {}",
+                a.next_test_kinds.join(","),
+                a.next_test_confining
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>()
+                    .join(","),
+                a.next_test_rates
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ),
+            "a grid with at least one test the campaign does not already have (or --no-next-test)",
+        ));
+    }
+    Ok(out)
+}
+
+/// A grid test as a curve test without a measurement: the campaign's strain window at its
+/// first test's point count, q and lateral strain zero (only the model's curve is read).
+fn grid_curve(g: &GridTest, tests: &[CurveTest]) -> CurveTest {
+    let last = tests
+        .iter()
+        .map(|t| t.strain.last().copied().unwrap_or(0.0))
+        .fold(0.0, f64::max);
+    let n = tests.first().map_or(0, |t| t.strain.len()).max(11);
+    CurveTest {
+        name: g.name(),
+        kind: match g.kind {
+            TestKind::Uniaxial => campaign::Kind::Uniaxial,
+            TestKind::Triaxial => campaign::Kind::Triaxial,
+        },
+        confining: g.confining,
+        strain_rate: Some(g.strain_rate),
+        strain: (0..n).map(|i| last * i as f64 / (n - 1) as f64).collect(),
+        q: vec![0.0; n],
+        lateral: Some(vec![0.0; n]),
+        off_envelope: 0,
+        origin: campaign::Origin {
+            file: "(next-test grid)".into(),
+            line: 0,
+        },
+    }
 }
 
 /// diagnose's default strain rate of the model runs, 1/s: four times compare's, since a
@@ -164,6 +314,8 @@ struct Job {
     stop_after: Option<StopAfter>,
     campaign_replicas: usize,
     noise_prior: NoisePrior,
+    /// The next test's grid (empty: not looked for).
+    grid: Vec<GridTest>,
 }
 
 impl Job {
@@ -487,6 +639,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         stop_after: a.stop_after,
         campaign_replicas: a.campaign_replicas,
         noise_prior: a.noise_prior,
+        grid: Vec::new(),
     };
     if job.campaign_replicas > MAX_CAMPAIGN_REPLICAS {
         return Err(CliError::bad(
@@ -497,6 +650,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
     }
     let tests = curves(job.measured()?)?;
     enough_features(&tests)?;
+    job.grid = next_grid(a, &tests, job.strain_rate)?;
     let dir = output_dir(a.out.as_ref(), "diagnose")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
@@ -601,8 +755,12 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
     let specs = parse_replicas(&job.specimens, "the diagnosis's")?;
     let pool = crate::args::thread_pool(job.threads)?;
     crate::interrupt::install();
+    // The next test's grid runs after the campaign's tests, as tests without a measurement:
+    // every feature read off the model's curve.
+    let mut run_tests = tests.clone();
+    run_tests.extend(job.grid.iter().map(|g| grid_curve(g, &tests)));
     let ev = Evaluator {
-        tests: &tests,
+        tests: &run_tests,
         specs: &specs,
         settings: job.settings(),
         pool: &pool,
@@ -610,6 +768,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
         masks: tests
             .iter()
             .map(|t| features::defined(&features::measured(t)))
+            .chain(job.grid.iter().map(|_| [true; features::COUNT]))
             .collect(),
         dir,
         job,
@@ -643,6 +802,8 @@ struct Diagnosis {
     u0: Vec<f64>,
     /// Each knob's probe step in the unit box.
     steps: Vec<f64>,
+    /// The probe models, one per knob.
+    probes: Vec<Model>,
     /// Each effect's signature models and strengths.
     signature_models: Vec<Vec<(f64, Model)>>,
     /// Runs on every test: the baseline, the knob probes, then each effect's signature runs.
@@ -742,12 +903,14 @@ fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reache
         .collect();
     let flat = ev.assess(&pairs)?;
     let runs: Vec<Vec<Run>> = flat.chunks(n).map(|c| c.to_vec()).collect();
+    let probes = models[1..=base_knobs.len()].to_vec();
     Ok(Reached::All(Diagnosis {
         start_error,
         baseline,
         baseline_error,
         u0,
         steps,
+        probes,
         signature_models,
         runs,
     }))
@@ -1007,6 +1170,219 @@ fn finish_early(
     Ok(())
 }
 
+/// The next test: the grid's model runs at the calibrated baseline (the baseline, each knob
+/// probe, each candidate effect at its strength, on the same replicas) and the grid ranked
+/// by how well each test would separate the candidates; `None` when the decision needs no
+/// further test or the grid is off.
+fn next_test_of(
+    ev: &Evaluator,
+    job: &Job,
+    tests: &[CurveTest],
+    d: &Diagnosis,
+    a: &Analysis,
+) -> Result<Option<rep::NextTest>> {
+    if job.grid.is_empty() {
+        return Ok(None);
+    }
+    let Some(cands) = next_test::candidates(&a.verdict, &a.problem.useful_max) else {
+        return Ok(None);
+    };
+    let effects = job.effects();
+    let n = tests.len();
+    let mut models = vec![d.baseline];
+    models.extend(d.probes.iter().copied());
+    let mut effect_run: Vec<Option<(f64, usize)>> = vec![None; effects.len()];
+    for c in &cands {
+        if let Some(e) = c.effect {
+            let s = c.strength.min(effects[e].info.max);
+            let mut m = d.baseline;
+            m.set(effects[e].name, s)?;
+            effect_run[e] = Some((s, models.len()));
+            models.push(m);
+        }
+    }
+    let per = models.len();
+    let pairs: Vec<(Model, usize)> = (0..job.grid.len())
+        .flat_map(|g| models.iter().map(move |m| (*m, n + g)))
+        .collect();
+    let name_of = |c: Option<usize>| c.map_or("none".to_string(), |e| effects[e].name.to_string());
+    eprintln!(
+        "next test: separating {} on {} grid test(s): {} model runs",
+        cands
+            .iter()
+            .map(|c| name_of(c.effect))
+            .collect::<Vec<_>>()
+            .join(", "),
+        job.grid.len(),
+        pairs.len()
+    );
+    let flat = ev.assess(&pairs)?;
+    let k = job.specimens.len();
+    let campaign = if job.campaign_replicas == 0 {
+        0.0
+    } else {
+        1.0 / job.campaign_replicas as f64
+    };
+    let scale = 1.0 / k.max(1) as f64 + campaign;
+    let disks = parse_disk_count(&job.specimens);
+    // The lab measures the new test as it measured the campaign: each feature's measurement
+    // noise relative to its value, averaged over the campaign's tests; a feature no campaign
+    // test defines is not measured in the new one either.
+    let mut rel = [(0.0f64, 0usize); features::COUNT];
+    for (r, &(_, f)) in a.slots.iter().enumerate() {
+        rel[f].0 += a.sd_measurement[r] / a.baseline[r].abs().max(noise::PRIOR_SCALE[f]);
+        rel[f].1 += 1;
+    }
+    let ff = a.thresholds.false_alarm;
+    let mut seps = Vec::with_capacity(job.grid.len());
+    for g in 0..job.grid.len() {
+        let runs = &flat[g * per..(g + 1) * per];
+        let vals: Vec<Values> = runs
+            .iter()
+            .map(|r| features::masked(&r.mean, &[true; features::COUNT]))
+            .collect();
+        let base = features::extract(&runs[0].mean);
+        let kept: Vec<usize> = (0..features::COUNT)
+            .filter(|&f| rel[f].1 > 0 && base[f].is_some() && vals.iter().all(|v| v[f].is_some()))
+            .collect();
+        if kept.len() < 2 {
+            seps.push(None);
+            continue;
+        }
+        let m1 = kept.len();
+        let vec_of =
+            |v: &Values| DVector::from_iterator(m1, kept.iter().map(|&f| v[f].unwrap_or(0.0)));
+        let f0 = vec_of(&vals[0]);
+        let mut jac = DMatrix::zeros(m1, d.steps.len());
+        for j in 0..d.steps.len() {
+            jac.set_column(j, &((vec_of(&vals[1 + j]) - &f0) / d.steps[j]));
+        }
+        let deltas = effect_run
+            .iter()
+            .map(|x| x.map(|(s, at)| (s, vec_of(&vals[at]) - &f0)))
+            .collect();
+        let slots: Vec<Slot> = kept.iter().map(|&f| (n + g, f)).collect();
+        let sets: Vec<Vec<DVector<f64>>> = runs
+            .iter()
+            .filter_map(|r| {
+                r.replicas
+                    .iter()
+                    .map(|v| {
+                        kept.iter()
+                            .map(|&f| v[f])
+                            .collect::<Option<Vec<f64>>>()
+                            .map(DVector::from_vec)
+                    })
+                    .collect::<Option<Vec<_>>>()
+            })
+            .filter(|v| v.len() == k)
+            .collect();
+        let (one, _) = noise::packing(
+            &sets,
+            &f0,
+            &slots,
+            disks,
+            job.noise_prior == NoisePrior::Preset,
+        );
+        let meas = DMatrix::from_diagonal(&DVector::from_iterator(
+            m1,
+            kept.iter().enumerate().map(|(r, &f)| {
+                let sd = rel[f].0 / rel[f].1 as f64 * f0[r].abs().max(noise::PRIOR_SCALE[f]);
+                sd * sd
+            }),
+        ));
+        let rows = next_test::Rows {
+            test: n + g,
+            jacobian: jac,
+            deltas,
+            cov: one * scale + meas,
+        };
+        seps.push(next_test::separation(
+            &next_test::augmented(&a.problem, &rows),
+            &cands,
+            ff,
+        ));
+    }
+    let today = next_test::separation(&a.problem, &cands, ff)
+        .unwrap_or(next_test::Separation { gaps: Vec::new() });
+    let order = next_test::ranked(&seps);
+    let Some(&first) = order.first() else {
+        eprintln!("next test: no grid test defines enough features to be scored");
+        return Ok(None);
+    };
+    let score = |s: &next_test::Separation| rep::TestScore {
+        expected_separation: s.widths(),
+        hardest_pair: s
+            .hardest()
+            .map_or(Vec::new(), |h| vec![name_of(h.truth), name_of(h.taken_for)]),
+        pairs_told_apart: s.chance(),
+        pairs: s
+            .gaps
+            .iter()
+            .map(|x| rep::PairGap {
+                truth: name_of(x.truth),
+                taken_for: name_of(x.taken_for),
+                chi2: x.chi2,
+                chance: x.chance,
+            })
+            .collect(),
+    };
+    let option = |g: usize| -> Option<rep::TestOption> {
+        let t = &job.grid[g];
+        seps[g].as_ref().map(|s| rep::TestOption {
+            test: t.name(),
+            kind: t.kind.name(),
+            confining_mpa: t.confining / 1e6,
+            strain_rate_per_s: t.strain_rate,
+            rate_factor: t.rate_factor,
+            pressure_rate_mpa_per_s: None,
+            score: score(s),
+        })
+    };
+    let best = option(first).expect("ranked tests are scored");
+    let alternatives: Vec<rep::TestOption> = order
+        .iter()
+        .skip(1)
+        .take(1)
+        .filter_map(|&g| option(g))
+        .collect();
+    let t = &job.grid[first];
+    let hard = best.score.hardest_pair.clone();
+    let sentence = format!(
+        "run {}{}: it separates {} from {} (the hardest pair) by about {:.1} noise widths (today {:.1}), and tells {:.0} % of the candidate pairs apart (today {:.0} %)",
+        t.words(),
+        order
+            .get(1)
+            .map_or(String::new(), |&g| format!(", or {}", job.grid[g].words())),
+        hard.first().map_or("-", |s| s.as_str()),
+        hard.get(1).map_or("-", |s| s.as_str()),
+        best.score.expected_separation,
+        today.widths(),
+        100.0 * best.score.pairs_told_apart,
+        100.0 * today.chance(),
+    );
+    let rated = t.rate_factor != 1.0 || tests.iter().any(|x| x.strain_rate.is_some());
+    let template = format!(
+        "test,kind,confining_mpa,axial_strain,lateral_strain,deviatoric_mpa{}\n{},{},{},AXIAL_STRAIN,LATERAL_STRAIN,DEVIATORIC_MPA{}\n",
+        if rated { ",strain_rate_per_s" } else { "" },
+        t.name(),
+        t.kind.name(),
+        t.confining / 1e6,
+        if rated { format!(",{}", t.strain_rate) } else { String::new() }
+    );
+    Ok(Some(rep::NextTest {
+        best,
+        alternatives,
+        candidates: cands.iter().map(|c| name_of(c.effect)).collect(),
+        candidate_strengths: cands.iter().map(|c| c.strength).collect(),
+        today: score(&today),
+        sentence,
+        template,
+        grid: (0..job.grid.len()).filter_map(option).collect(),
+        model_runs: pairs.len(),
+    }))
+}
+
 /// What the pointwise error is, for the reports.
 const POINTWISE_ERROR: &str = "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS";
 
@@ -1166,6 +1542,7 @@ fn finish(
         });
         best_model = m;
     }
+    let next = next_test_of(ev, job, tests, &d, &a)?;
     let best_error = diagnose::rms(ev.scores(&best_model, &all)?.iter().map(|s| s.error));
     // The compare reports of the baseline and of the best model, for the curves and stages.
     let measured: Vec<Measured> = tests.iter().cloned().map(Measured::Curve).collect();
@@ -1334,6 +1711,7 @@ fn finish(
             .map(|(e, d0)| (d0.name.to_string(), v.evidence[e].detectable_strength))
             .collect(),
         verification: verification.clone(),
+        next_test: next.clone(),
         noise: rep::NoiseReport {
             source: a.source,
             replicas: k,
@@ -1459,6 +1837,9 @@ fn finish(
             x.effect, x.value, x.chi2_baseline, x.chi2_predicted, x.chi2_achieved,
             100.0 * x.predicted_reduction, 100.0 * x.achieved_reduction, x.error_baseline, x.error
         );
+    }
+    if let Some(x) = &next {
+        println!("next test: {}", x.sentence);
     }
     if let Some(u) = &report.unexplained {
         println!(

@@ -7,12 +7,14 @@
 //! noise from the curves' roughness); [`signatures`] holds the linear model around the
 //! calibrated baseline (knob Jacobian, each effect's signature) in whitened form, knobs
 //! projected out; [`decision`] turns it into `effect`, `none` or `undecided`, with thresholds
-//! from a bootstrap of noise-only campaigns; [`report`] is the typed diagnose.json. [`curve`]
+//! from a bootstrap of noise-only campaigns; [`next_test`] picks the lab test that would
+//! separate what is left undecided; [`report`] is the typed diagnose.json. [`curve`]
 //! keeps the pointwise curve score that the baseline's calibration minimises.
 
 pub mod curve;
 pub mod decision;
 pub mod features;
+pub mod next_test;
 pub mod noise;
 pub mod report;
 pub mod signatures;

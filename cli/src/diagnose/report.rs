@@ -39,6 +39,9 @@ pub struct Report {
     pub detectable_strength: BTreeMap<String, Option<f64>>,
     /// The recommended effect run at its fitted point: predicted against achieved.
     pub verification: Option<Verification>,
+    /// The lab test that would separate the candidates best, or null when the decision needs
+    /// none (an effect decided, or no effect with the power to have seen one).
+    pub next_test: Option<NextTest>,
     /// The noise the features were judged against.
     pub noise: NoiseReport,
     /// The decision's thresholds.
@@ -254,4 +257,74 @@ pub struct Best {
     pub model_file: &'static str,
     /// The model.
     pub model: Model,
+}
+
+/// The next test asked for.
+#[derive(Debug, Clone, Serialize)]
+pub struct NextTest {
+    /// The best test of the grid.
+    #[serde(flatten)]
+    pub best: TestOption,
+    /// The next best.
+    pub alternatives: Vec<TestOption>,
+    /// The hypotheses it separates (`none` among them where no effect is one).
+    pub candidates: Vec<String>,
+    /// Their strengths, as the separation assumes them.
+    pub candidate_strengths: Vec<f64>,
+    /// How well the campaign as it is separates them.
+    pub today: TestScore,
+    /// What to say to the lab.
+    pub sentence: String,
+    /// The rows to add to the campaign file, with the measured columns to fill in.
+    pub template: String,
+    /// Every test of the grid, in the grid's order.
+    pub grid: Vec<TestOption>,
+    /// Model runs made for the grid.
+    pub model_runs: usize,
+}
+
+/// One test of the grid and how well it would separate the candidates.
+#[derive(Debug, Clone, Serialize)]
+pub struct TestOption {
+    /// Its name in a campaign.
+    pub test: String,
+    /// `uniaxial` or `triaxial`.
+    pub kind: &'static str,
+    /// Confining stress, MPa.
+    pub confining_mpa: f64,
+    /// The model's axial strain rate for it, 1/s.
+    pub strain_rate_per_s: f64,
+    /// The rate as a multiple of the lab's.
+    pub rate_factor: f64,
+    /// The rate of the confining pressure (TWHC tests), MPa/s; null here.
+    pub pressure_rate_mpa_per_s: Option<f64>,
+    /// How well the campaign with it added separates the candidates.
+    #[serde(flatten)]
+    pub score: TestScore,
+}
+
+/// How well a set of tests separates the candidates.
+#[derive(Debug, Clone, Serialize)]
+pub struct TestScore {
+    /// The hardest pair's noise-free gap, noise widths.
+    pub expected_separation: f64,
+    /// The hardest pair: the hypothesis that made the data, the one they are taken for.
+    pub hardest_pair: Vec<String>,
+    /// The mean chance over the candidate pairs that the decision tells them apart.
+    pub pairs_told_apart: f64,
+    /// Every ordered pair.
+    pub pairs: Vec<PairGap>,
+}
+
+/// One ordered pair's gap.
+#[derive(Debug, Clone, Serialize)]
+pub struct PairGap {
+    /// The hypothesis that made the data.
+    pub truth: String,
+    /// The one fitted to them.
+    pub taken_for: String,
+    /// The χ² it leaves, noise-free.
+    pub chi2: f64,
+    /// The chance the decision tells them apart.
+    pub chance: f64,
 }
