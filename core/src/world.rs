@@ -72,6 +72,9 @@ pub struct World<R: Real, L: ContactLaw<R>, S: Storage> {
     own_start: S::Particles<u32>,
     grid: Grid<R, S>,
     contacts: S::Contacts<Contact<R, L::History>>,
+    /// The law's constants of each contact's radii ([`ContactLaw::pair`]), in contact order:
+    /// a function of the contact list and the radii, so rebuilt with the list, never saved.
+    pairs: S::Contacts<L::Pair>,
     outs: S::Contacts<Interaction<R>>,
     spare: S::Contacts<Contact<R, L::History>>,
     /// Contact indices grouped by their `j` disk, ascending within a disk.
@@ -213,6 +216,7 @@ fn contact_kernel<R: Real, L: ContactLaw<R>>(
     law: &L,
     disks: &[Disk<R>],
     c: &mut Contact<R, L::History>,
+    p: &L::Pair,
     out: &mut Interaction<R>,
     dt: R,
 ) {
@@ -227,7 +231,7 @@ fn contact_kernel<R: Real, L: ContactLaw<R>>(
         return;
     }
     let k = kinematics(a, b, l, d2.sqrt(), L::USES_REDUCED_MASS);
-    *out = law.interact(&k, &mut c.hist, dt);
+    *out = law.interact_with(p, &k, &mut c.hist, dt);
 }
 
 /// Gathers disk `i`'s forces in ascending contact order and integrates it; returns its squared
@@ -271,6 +275,7 @@ fn contact_pass<R: Real, L: ContactLaw<R>>(
     law: &L,
     disks: &[Disk<R>],
     contacts: &mut [Contact<R, L::History>],
+    pairs: &[L::Pair],
     outs: &mut [Interaction<R>],
     dt: R,
     parallel: bool,
@@ -285,18 +290,19 @@ fn contact_pass<R: Real, L: ContactLaw<R>>(
         // threads gave a median 1.62x one instead of 1.755x (benches/README.md).
         contacts
             .par_chunks_mut(CHUNK)
+            .zip(pairs.par_chunks(CHUNK))
             .zip(outs.par_chunks_mut(CHUNK))
             .with_max_len(1)
-            .for_each(|(cs, os)| {
-                for (c, o) in cs.iter_mut().zip(os.iter_mut()) {
-                    contact_kernel(law, disks, c, o, dt);
+            .for_each(|((cs, ps), os)| {
+                for ((c, p), o) in cs.iter_mut().zip(ps).zip(os.iter_mut()) {
+                    contact_kernel(law, disks, c, p, o, dt);
                 }
             });
         return;
     }
     let _ = parallel;
-    for (c, o) in contacts.iter_mut().zip(outs.iter_mut()) {
-        contact_kernel(law, disks, c, o, dt);
+    for ((c, p), o) in contacts.iter_mut().zip(pairs).zip(outs.iter_mut()) {
+        contact_kernel(law, disks, c, p, o, dt);
     }
 }
 
@@ -349,6 +355,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             own_start: S::particles(max_disks)?,
             grid: Grid::new(max_disks)?,
             contacts: S::contacts(max_contacts)?,
+            pairs: S::contacts(max_contacts)?,
             outs: S::contacts(max_contacts)?,
             spare: S::contacts(max_contacts)?,
             adj: S::contacts(max_contacts)?,
@@ -617,9 +624,20 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         Ok(())
     }
 
+    /// The index arrays and per-contact constants that follow from the contact list and the
+    /// disks: the adjacency, each disk's run of contacts as `i`, and the law's pair constants.
     fn build_adjacency(&mut self) -> Result<(), CapacityError> {
         let n = self.disks.len();
         let nc = self.contacts.len();
+        self.pairs.clear();
+        for c in self.contacts.iter() {
+            let (a, b) = (&self.disks[c.i as usize], &self.disks[c.j as usize]);
+            push(
+                &mut self.pairs,
+                self.law.pair(a.radius, b.radius),
+                "contacts",
+            )?;
+        }
         self.adj_start.resize(n, 0)?;
         self.own_start.resize(n, 0)?;
         self.adj.resize(nc, 0).map_err(|e| CapacityError {
@@ -731,7 +749,7 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let par = self.use_rayon();
         let dt = self.config.dt;
         let (law, disks) = (&self.law, &self.disks[..]);
-        let (contacts, outs) = (&mut self.contacts[..], &mut self.outs[..]);
+        let (contacts, pairs, outs) = (&mut self.contacts[..], &self.pairs[..], &mut self.outs[..]);
         let (walls, wall_contacts, loads) = (
             &mut self.walls[..],
             &mut self.wall_contacts[..],
@@ -740,12 +758,12 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         #[cfg(feature = "std")]
         if par {
             rayon::join(
-                || contact_pass(law, disks, contacts, outs, dt, true),
+                || contact_pass(law, disks, contacts, pairs, outs, dt, true),
                 || wall_pass(law, disks, walls, wall_contacts, loads, dt),
             );
             return;
         }
-        contact_pass(law, disks, contacts, outs, dt, false);
+        contact_pass(law, disks, contacts, pairs, outs, dt, false);
         wall_pass(law, disks, walls, wall_contacts, loads, dt);
     }
 

@@ -33,8 +33,10 @@ pub fn world_bytes<R: Real, E: Effect<R>>(n: usize) -> u64 {
     // `j` and as `i`, 3 grid arrays.
     let per_disk =
         size_of::<Disk<R>>() + 2 * size_of::<V2<R>>() + size_of::<R>() + 5 * size_of::<u32>();
-    // Contacts and their spare list, interactions, adjacency, wall contacts and their spare.
+    // Contacts and their spare list, the law's pair constants, interactions, adjacency, wall
+    // contacts and their spare.
     let per_contact = 2 * size_of::<Contact<R, BondedHistory<R, E::State>>>()
+        + size_of::<dem_core::law::bonded::BondedPair<R>>()
         + size_of::<Interaction<R>>()
         + size_of::<u32>()
         + 2 * size_of::<WallContact<R>>();

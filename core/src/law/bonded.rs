@@ -6,7 +6,7 @@
 
 use super::effects::{BondCheck, ContactForce, Effect, EffectSet, EffectValues};
 use super::linear::{assemble, LinearContact};
-use super::parallel_bond::{Bond, ParallelBond};
+use super::parallel_bond::{Bond, BondSection, ParallelBond};
 use super::{BondStatus, ContactLaw, Interaction, Kinematics, PairStiffness};
 use crate::real::Real;
 
@@ -27,6 +27,20 @@ pub struct BondedHistory<R: Real, S> {
     pub bond: Bond<R>,
     /// The effect's own per-contact state.
     pub effect: S,
+}
+
+/// What the bonded law needs of a pair's radii: the linear contact's stiffnesses and the
+/// bond's section. Computed at each neighbour rebuild rather than every step, they spare the
+/// step two divisions and about twenty further instructions per contact.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BondedPair<R: Real> {
+    /// Normal stiffness of the linear contact, N/m.
+    pub kn: R,
+    /// Shear stiffness of the linear contact, N/m.
+    pub ks: R,
+    /// The bond's section (computed for every pair: whether a bond is intact changes between
+    /// rebuilds).
+    pub section: BondSection<R>,
 }
 
 /// Linear contact and parallel bond, plus the effect `E` (`()` = baseline).
@@ -75,14 +89,32 @@ impl<R: Real, E: Effect<R>> BondedParticleLaw<R, E> {
 impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
     type History = BondedHistory<R, E::State>;
 
+    type Pair = BondedPair<R>;
+
     const USES_REDUCED_MASS: bool = false;
 
     #[inline(always)]
-    fn interact(&self, k: &Kinematics<R>, h: &mut Self::History, dt: R) -> Interaction<R> {
-        let inv_sum = R::ONE / (k.ri + k.rj);
+    fn pair(&self, ri: R, rj: R) -> BondedPair<R> {
+        let inv_sum = R::ONE / (ri + rj);
         let (kn, ks) = self
             .contact
-            .stiffness_with(k.ri, k.rj, inv_sum, self.inv_kratio);
+            .stiffness_with(ri, rj, inv_sum, self.inv_kratio);
+        BondedPair {
+            kn,
+            ks,
+            section: self.bond.section_with(ri, rj, inv_sum, self.inv_pb_kratio),
+        }
+    }
+
+    #[inline(always)]
+    fn interact_with(
+        &self,
+        p: &BondedPair<R>,
+        k: &Kinematics<R>,
+        h: &mut Self::History,
+        dt: R,
+    ) -> Interaction<R> {
+        let (kn, ks) = (p.kn, p.ks);
         let base = if k.gap < R::ZERO {
             self.contact.normal(kn, k)
         } else {
@@ -98,16 +130,14 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
         };
         let b = &mut h.bond;
         if b.status == BondStatus::Intact {
-            let s = self
-                .bond
-                .section_with(k.ri, k.rj, inv_sum, self.inv_pb_kratio);
-            self.bond.load(&s, k, b, dt);
+            let s = &p.section;
+            self.bond.load(s, k, b, dt);
             let (ten, coh) = self.effect.strength(k, b.ten, b.coh);
             let check = BondCheck {
                 pb: &self.bond,
                 tan_fa: self.tan_fa,
-                section: &s,
-                stress: self.bond.stress(&s, b),
+                section: s,
+                stress: self.bond.stress(s, b),
                 ten,
                 coh,
             };

@@ -44,9 +44,14 @@ fn spring_dashpot<R: Real>(
 
 impl<R: Real> ContactLaw<R> for HookeContact<R> {
     type History = R;
+    // The Hooke law's constants are the law's own: nothing depends on the radii.
+    type Pair = ();
 
     #[inline(always)]
-    fn interact(&self, k: &Kinematics<R>, fs: &mut R, dt: R) -> Interaction<R> {
+    fn pair(&self, _ri: R, _rj: R) {}
+
+    #[inline(always)]
+    fn interact_with(&self, _: &(), k: &Kinematics<R>, fs: &mut R, dt: R) -> Interaction<R> {
         spring_dashpot(self.kn, self.kt, self.mu, self.gamma_n, k, fs, dt)
     }
 

@@ -96,8 +96,31 @@ pub trait ContactLaw<R: Real>: Copy + Send + Sync {
     /// computing it and leaves it 0.
     const USES_REDUCED_MASS: bool = true;
 
-    /// The law between two disks for one step of length `dt`, updating the history.
-    fn interact(&self, k: &Kinematics<R>, h: &mut Self::History, dt: R) -> Interaction<R>;
+    /// Per-contact constants that depend only on the two radii (stiffnesses, a bond's
+    /// section). The step computes them once per contact at each neighbour rebuild, not every
+    /// step, with the operations [`ContactLaw::interact`] would do, so the results are the
+    /// same bits; `()` for a law that has none.
+    type Pair: Copy + Default + Send + Sync + core::fmt::Debug;
+
+    /// The constants of a pair of disks of radii `ri` and `rj`.
+    fn pair(&self, ri: R, rj: R) -> Self::Pair;
+
+    /// The law between two disks for one step of length `dt`, updating the history, with the
+    /// pair's constants `p` (from [`ContactLaw::pair`] of the same radii).
+    fn interact_with(
+        &self,
+        p: &Self::Pair,
+        k: &Kinematics<R>,
+        h: &mut Self::History,
+        dt: R,
+    ) -> Interaction<R>;
+
+    /// The law between two disks for one step of length `dt`, updating the history; the
+    /// pair's constants are computed on the spot.
+    #[inline(always)]
+    fn interact(&self, k: &Kinematics<R>, h: &mut Self::History, dt: R) -> Interaction<R> {
+        self.interact_with(&self.pair(k.ri, k.rj), k, h, dt)
+    }
 
     /// True when the pair acts on each other even while apart (an intact bond).
     fn cohesive(h: &Self::History) -> bool;

@@ -52,7 +52,7 @@ pub struct Bond<R: Real> {
 }
 
 /// Geometry and stiffness of a bond between radii `ri` and `rj`.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct BondSection<R: Real> {
     /// Bond radius, m.
     pub radius: R,
