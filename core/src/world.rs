@@ -1,9 +1,11 @@
 //! One time step, as a pipeline: neighbours -> contacts -> law -> walls -> integration.
 //!
-//! The step is deterministic by construction: every contact's force is computed independently
-//! and stored in the contact, then each disk gathers its contacts' forces in a fixed order (the
-//! adjacency built at the last rebuild). No float is ever accumulated by two threads, so the
-//! rayon path (feature `std`) gives the same bits as the serial one.
+//! The step is deterministic by construction: every disk sums its contacts' forces in ascending
+//! contact order, starting from its wall load plus its applied force. The serial path scatters
+//! each interaction into both disks' sums as the contact pass computes it, in contact order;
+//! the rayon path (feature `std`) stores every interaction, and each disk gathers its own in
+//! the same order (the adjacency built at the last rebuild), so no float is ever accumulated
+//! by two threads. The two paths make the same additions in the same order: the same bits.
 
 use crate::body::{branch, Disk, Wall};
 use crate::contacts::{merge_disk, push, zero, Contact, WallContact};
@@ -241,6 +243,7 @@ fn contact_kernel<R: Real, L: ContactLaw<R>>(
 /// of the contacts where it is `i`. Every `j`-side contact has a smaller `i`, so it comes
 /// before all of `mine` in the list: summing `theirs` then `mine` is ascending order, the order
 /// that fixes the bits.
+#[cfg(feature = "std")]
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn disk_kernel<R: Real>(
@@ -269,7 +272,10 @@ fn disk_kernel<R: Real>(
     (d.pos - refpos).length_squared()
 }
 
+/// The rayon contact pass: every interaction is stored, for each disk to gather its own in
+/// [`disk_kernel`].
 // Kept out of line so profiles show the stages of a step apart.
+#[cfg(feature = "std")]
 #[inline(never)]
 fn contact_pass<R: Real, L: ContactLaw<R>>(
     law: &L,
@@ -278,10 +284,8 @@ fn contact_pass<R: Real, L: ContactLaw<R>>(
     pairs: &[L::Pair],
     outs: &mut [Interaction<R>],
     dt: R,
-    parallel: bool,
 ) {
-    #[cfg(feature = "std")]
-    if parallel {
+    {
         use rayon::prelude::*;
         const CHUNK: usize = 1024;
         // One chunk per rayon task. Left to itself rayon splits a pass into a few large pieces
@@ -298,11 +302,34 @@ fn contact_pass<R: Real, L: ContactLaw<R>>(
                     contact_kernel(law, disks, c, p, o, dt);
                 }
             });
-        return;
     }
-    let _ = parallel;
+}
+
+/// The serial contact pass: each interaction is stored (measurements and checkpoints read it)
+/// and added at once to both disks' sums in `loads`, which hold each disk's wall load plus its
+/// applied force on entry. Contacts are visited in list order, so each disk receives its
+/// contacts in ascending order, the order of [`disk_kernel`]'s gather: the same bits, without
+/// the gather's second pass over the interactions (callgrind, bonded specimen: 9.5e6
+/// instructions per step against 11.1e6).
+// Kept out of line so profiles show the stages of a step apart.
+#[inline(never)]
+fn scatter_pass<R: Real, L: ContactLaw<R>>(
+    law: &L,
+    disks: &[Disk<R>],
+    contacts: &mut [Contact<R, L::History>],
+    pairs: &[L::Pair],
+    outs: &mut [Interaction<R>],
+    loads: &mut [Load<R>],
+    dt: R,
+) {
     for ((c, p), o) in contacts.iter_mut().zip(pairs).zip(outs.iter_mut()) {
         contact_kernel(law, disks, c, p, o, dt);
+        let li = &mut loads[c.i as usize];
+        li.force += o.force;
+        li.torque += o.torque_i;
+        let lj = &mut loads[c.j as usize];
+        lj.force -= o.force;
+        lj.torque += o.torque_j;
     }
 }
 
@@ -716,7 +743,8 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let dt = self.config.dt;
         self.force_passes();
         let max_d2 = self.disk_pass();
-        // Only disks touching a wall received a load; clearing just those spares a write per disk.
+        // Only disks touching a wall received a load; clearing just those spares a write per disk
+        // (on the rayon path; the serial disk pass has cleared every load as it read it).
         for wc in self.wall_contacts.iter() {
             self.loads[wc.i as usize] = Load::default();
         }
@@ -758,18 +786,45 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         #[cfg(feature = "std")]
         if par {
             rayon::join(
-                || contact_pass(law, disks, contacts, pairs, outs, dt, true),
+                || contact_pass(law, disks, contacts, pairs, outs, dt),
                 || wall_pass(law, disks, walls, wall_contacts, loads, dt),
             );
             return;
         }
-        contact_pass(law, disks, contacts, pairs, outs, dt, false);
+        // Serially the wall pass goes first: the scatter starts each disk's sum from its wall
+        // load plus its applied force, as the gather does (`load.force + d.applied`).
         wall_pass(law, disks, walls, wall_contacts, loads, dt);
+        for (l, d) in loads.iter_mut().zip(disks) {
+            l.force += d.applied;
+        }
+        scatter_pass(law, disks, contacts, pairs, outs, loads, dt);
     }
 
     // Kept out of line so profiles show the stages of a step apart.
     #[inline(never)]
     fn disk_pass(&mut self) -> R {
+        #[cfg(feature = "std")]
+        if self.use_rayon() {
+            return self.gather_pass();
+        }
+        let (alpha, dt) = (self.config.damping, self.config.dt);
+        // Serially the contact pass has already summed every disk's force and torque into its
+        // load (`scatter_pass`); the load is cleared for the next step as it is read.
+        let mut m = R::ZERO;
+        let refpos = &self.refpos[..];
+        for ((d, l), r) in self.disks.iter_mut().zip(self.loads.iter_mut()).zip(refpos) {
+            advance(d, l.force, l.torque, alpha, dt);
+            *l = Load::default();
+            m = m.max((d.pos - *r).length_squared());
+        }
+        m
+    }
+
+    /// The rayon disk pass: each disk gathers its interactions ([`disk_kernel`]) and moves.
+    #[cfg(feature = "std")]
+    fn gather_pass(&mut self) -> R {
+        use rayon::prelude::*;
+        const CHUNK: usize = 512;
         let (alpha, dt) = (self.config.damping, self.config.dt);
         let n = self.disks.len();
         let nc = self.adj.len();
@@ -789,32 +844,21 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         let one = move |i: usize, d: &mut Disk<R>, l: &mut Load<R>| {
             disk_kernel(d, l, refpos[i], theirs(i), mine(i), outs, alpha, dt)
         };
-        #[cfg(feature = "std")]
-        if self.use_rayon() {
-            use rayon::prelude::*;
-            const CHUNK: usize = 512;
-            // One chunk per task, for the reason given in `contact_pass`.
-            return self
-                .disks
-                .par_chunks_mut(CHUNK)
-                .zip(self.loads.par_chunks_mut(CHUNK))
-                .with_max_len(1)
-                .enumerate()
-                .map(|(ci, (ds, ls))| {
-                    let mut m = R::ZERO;
-                    for (k, (d, l)) in ds.iter_mut().zip(ls.iter_mut()).enumerate() {
-                        let i = ci * CHUNK + k;
-                        m = m.max(one(i, d, l));
-                    }
-                    m
-                })
-                .reduce(|| R::ZERO, |a, b| a.max(b));
-        }
-        let mut m = R::ZERO;
-        for (i, (d, l)) in self.disks.iter_mut().zip(self.loads.iter_mut()).enumerate() {
-            m = m.max(one(i, d, l));
-        }
-        m
+        // One chunk per task, for the reason given in `contact_pass`.
+        self.disks
+            .par_chunks_mut(CHUNK)
+            .zip(self.loads.par_chunks_mut(CHUNK))
+            .with_max_len(1)
+            .enumerate()
+            .map(|(ci, (ds, ls))| {
+                let mut m = R::ZERO;
+                for (k, (d, l)) in ds.iter_mut().zip(ls.iter_mut()).enumerate() {
+                    let i = ci * CHUNK + k;
+                    m = m.max(one(i, d, l));
+                }
+                m
+            })
+            .reduce(|| R::ZERO, |a, b| a.max(b))
     }
 
     /// The critical time step `min over disks of min(sqrt(m/k_tran), sqrt(I/k_rot))` from the

@@ -1,5 +1,6 @@
-//! The rayon path must give the serial path's bytes: forces are gathered per disk in a fixed
-//! order, so thread count cannot change a single bit.
+//! The rayon path must give the serial path's bytes: the serial path scatters each contact's
+//! force into both disks in contact order, the rayon path gathers them per disk in the same
+//! order, so neither the path nor the thread count can change a single bit.
 
 use dem_core::prelude::*;
 use dem_tests::*;
@@ -59,6 +60,7 @@ fn rayon_and_serial_paths_give_identical_bytes_bonded_f64() {
     let serial = run::<f64, _>(law, 1, true);
     assert_eq!(serial, run::<f64, _>(law, 2, true));
     assert_eq!(serial, run::<f64, _>(law, 3, true));
+    assert_eq!(serial, run::<f64, _>(law, 4, true));
 }
 
 #[test]
@@ -69,5 +71,7 @@ fn rayon_and_serial_paths_give_identical_bytes_hooke_f32() {
         gamma_n: 2.2e5,
         mu: 0.5,
     };
-    assert_eq!(run::<f32, _>(law, 1, false), run::<f32, _>(law, 2, false));
+    let serial = run::<f32, _>(law, 1, false);
+    assert_eq!(serial, run::<f32, _>(law, 2, false));
+    assert_eq!(serial, run::<f32, _>(law, 4, false));
 }
