@@ -31,8 +31,9 @@ pub const FILE: &str = "checkpoint.bin";
 const MAGIC: &[u8; 8] = b"dem-ckpt";
 /// Layout version: bump whenever a command's checkpointed state changes shape (3: diagnose
 /// keeps replica specimens and each run's residuals; 4: diagnose's `--stop-after`, and
-/// calibrate's replica specimens; 5: the unload-reload cycles of triaxial and uniaxial).
-pub const FORMAT: u32 = 6;
+/// calibrate's replica specimens; 5: the unload-reload cycles of triaxial and uniaxial; 7:
+/// `--stop-at-peak` in the compression tests' controls and calibrate's job).
+pub const FORMAT: u32 = 7;
 /// Default interval between checkpoints, steps: about a minute and a half of the full default
 /// specimen on 2 cores, and a negligible cost (one file of a few MB) at that interval.
 pub const DEFAULT_EVERY: u64 = 50_000;

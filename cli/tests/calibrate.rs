@@ -445,6 +445,12 @@ fn bad_input_is_refused_with_exit_2_before_any_folder_is_made() {
         &d,
         &["--measured", "no usable test"],
     );
+    // The curve falls after its peak: its post-peak and residual stages need the post-peak.
+    refused(
+        &with(&["--stop-at-peak"]),
+        &d,
+        &["--stop-at-peak", "curve test \"a\"", "post-peak"],
+    );
     std::fs::create_dir_all(d.join("full")).unwrap();
     std::fs::write(d.join("full/x"), "x").unwrap();
     refused(&with(&["--out", "full"]), &d, &["--out", "new or empty"]);

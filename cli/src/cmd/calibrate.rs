@@ -15,7 +15,7 @@ use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
 use crate::compare::campaign::{self, Measured, Property};
-use crate::compare::{build_report, report, run_campaign, Outcome, RunSettings};
+use crate::compare::{build_report, report, run_campaign_with, Outcome, RunSettings};
 use crate::error::{CliError, Result};
 use crate::model::Model;
 use crate::output::{atomic, csv};
@@ -71,6 +71,12 @@ pub struct CalibrateArgs {
     /// at that many times the cost).
     #[arg(long, value_name = "K")]
     pub replicas: Option<usize>,
+    /// End every compression run once its peak is confirmed (the curve 0.1 % of axial strain
+    /// below it), about 40 % fewer steps, for campaigns of pre-peak curves and of properties up
+    /// to the peak; refused when a measured curve goes past its peak or a residual stress is
+    /// measured, since those stages need the post-peak.
+    #[arg(long)]
+    pub stop_at_peak: bool,
 }
 
 /// Everything a calibration needs to start or resume (the checkpoint's configuration).
@@ -91,6 +97,8 @@ struct Job {
     /// The replica specimens' text (the runs do not depend on files that may move).
     specimens: Vec<String>,
     json: bool,
+    /// `--stop-at-peak`.
+    stop_at_peak: bool,
 }
 
 impl Job {
@@ -196,9 +204,22 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         threads: a.run.threads,
         specimens: Vec::new(),
         json: a.json,
+        stop_at_peak: a.stop_at_peak,
     };
     let measured = job.measured()?;
     check_usable(&measured, &job.knobs)?;
+    if job.stop_at_peak {
+        if let Some(what) = crate::compare::needs_post_peak(&measured) {
+            return Err(CliError::bad(
+                "--stop-at-peak",
+                "set",
+                &format!(
+                    "only for campaigns of pre-peak curves and properties up to the peak; \
+                     {what} needs the post-peak stages (drop the flag, or cut the curve at its peak)"
+                ),
+            ));
+        }
+    }
     crate::compare::twhc::check_flags(&measured, &a.specimen)?;
     let dir = output_dir(a.out.as_ref(), "calibrate")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
@@ -338,13 +359,14 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
         Vec::new()
     };
     let error_of = |m: &Model| -> Result<(f64, Vec<Outcome>)> {
-        let outcomes = run_campaign(
+        let outcomes = run_campaign_with(
             &measured,
             &specs,
             &annuli,
             m,
             &settings,
             job.max_strain,
+            job.stop_at_peak,
             &pool,
             &|| {},
         )?;

@@ -58,6 +58,11 @@ pub struct TestArgs {
     /// Axial strain (fraction) each cycle's unloading backs off by.
     #[arg(long, value_name = "STRAIN", default_value_t = 1e-3)]
     pub unload_by: f64,
+    /// End the run once the peak is confirmed (the curve 0.1 % of axial strain below it),
+    /// about 40 % fewer steps when only the properties up to the peak are wanted; the residual
+    /// stress is then the stress at the stop.
+    #[arg(long)]
+    pub stop_at_peak: bool,
     /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
@@ -344,6 +349,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         },
         controls: Controls {
             dt_safety: a.control.dt_safety,
+            stop_at_peak: a.stop_at_peak,
             ..Controls::default()
         },
         json: a.json,

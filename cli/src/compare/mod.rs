@@ -264,6 +264,22 @@ pub fn run_test(
     max_strain: f64,
     post_peak_stop: bool,
 ) -> Result<TriaxialResult> {
+    let controls = triaxial::Controls {
+        post_peak_stop,
+        ..Default::default()
+    };
+    run_test_controlled(spec, model, s, confining, max_strain, controls)
+}
+
+/// [`run_test`] with the run controls `controls` (which stop rules apply).
+pub fn run_test_controlled(
+    spec: &Specimen,
+    model: &Model,
+    s: &RunSettings,
+    confining: f64,
+    max_strain: f64,
+    controls: triaxial::Controls,
+) -> Result<TriaxialResult> {
     let cfg = TriaxialConfig {
         confining,
         strain_rate: s.strain_rate,
@@ -276,8 +292,8 @@ pub fn run_test(
     };
     let quiet = |_: f64, _: f64, _: f64| {};
     match s.precision {
-        Precision::F32 => triaxial::run_with::<f32>(spec, model, &cfg, post_peak_stop, quiet),
-        Precision::F64 => triaxial::run_with::<f64>(spec, model, &cfg, post_peak_stop, quiet),
+        Precision::F32 => triaxial::run_controlled::<f32>(spec, model, &cfg, controls, quiet),
+        Precision::F64 => triaxial::run_controlled::<f64>(spec, model, &cfg, controls, quiet),
     }
 }
 
@@ -335,6 +351,45 @@ pub fn run_campaign(
     pool: &rayon::ThreadPool,
     done: &(dyn Fn() + Sync),
 ) -> Result<Vec<Outcome>> {
+    run_campaign_with(
+        measured, specs, annuli, model, settings, max_strain, false, pool, done,
+    )
+}
+
+/// Whether a campaign's comparison needs the model's curves past their peaks: a measured curve
+/// with points after its peak stage begins falling (the `post_peak` and `residual` stages, and
+/// the end of the `peak` stage), or a measured residual stress. `calibrate --stop-at-peak`
+/// is refused then; `None` names nothing that does.
+pub fn needs_post_peak(measured: &[Measured]) -> Option<String> {
+    measured.iter().find_map(|m| match m {
+        Measured::Curve(t) => {
+            let ip = peak_index(&t.q);
+            (ip + 1 < t.q.len()).then(|| format!("curve test {:?} (points after its peak)", t.name))
+        }
+        Measured::Scalar(t) => t
+            .properties
+            .iter()
+            .any(|p| p.0 == Property::ResidualDeviatoric)
+            .then(|| format!("test {:?} (residual_deviatoric_mpa)", t.name)),
+        Measured::Twhc(_) => None,
+    })
+}
+
+/// [`run_campaign`], with `stop_at_peak` ending every compression run once its peak is
+/// confirmed (see [`triaxial::Controls::stop_at_peak`]; for campaigns that
+/// [`needs_post_peak`] finds nothing in).
+#[allow(clippy::too_many_arguments)]
+pub fn run_campaign_with(
+    measured: &[Measured],
+    specs: &[Specimen],
+    annuli: &[Specimen],
+    model: &Model,
+    settings: &RunSettings,
+    max_strain: f64,
+    stop_at_peak: bool,
+    pool: &rayon::ThreadPool,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<Outcome>> {
     for m in measured {
         if let (Measured::Twhc(t), Some(a)) = (m, annuli.first()) {
             check_twhc(t, a.rmin, a.rratio)?;
@@ -368,13 +423,18 @@ pub fn run_campaign(
         runs.par_iter()
             .map(|&(i, k)| {
                 let (confining, strain, post_peak_stop, mine) = plan[i].expect("planned");
-                let r = run_test(
+                let controls = triaxial::Controls {
+                    post_peak_stop,
+                    stop_at_peak,
+                    ..Default::default()
+                };
+                let r = run_test_controlled(
                     &specs[k],
                     model,
                     &mine.replica(k),
                     confining,
                     strain,
-                    post_peak_stop,
+                    controls,
                 );
                 done();
                 r

@@ -470,6 +470,12 @@ pub struct Controls {
     /// would have stopped it, the curve is the same point for point.
     #[serde(default = "yes")]
     pub post_peak_stop: bool,
+    /// Whether the run ends as soon as the peak is confirmed (the curve has stayed below it for
+    /// [`POST_PEAK_STRAIN`] of axial strain, the rule that arms the post-peak stops): for uses
+    /// that need the properties up to the peak and the pre-peak curve only
+    /// (`--stop-at-peak`). Off by default.
+    #[serde(default)]
+    pub stop_at_peak: bool,
 }
 
 fn yes() -> bool {
@@ -481,6 +487,7 @@ impl Default for Controls {
         Controls {
             dt_safety: dem_core::integrate::DEFAULT_SAFETY,
             post_peak_stop: true,
+            stop_at_peak: false,
         }
     }
 }
@@ -494,6 +501,8 @@ pub enum Stop {
     Fell,
     /// Post-peak strain twice the strain at peak plus 0.5 %.
     Far,
+    /// The peak confirmed, with `--stop-at-peak`.
+    Peak,
 }
 
 impl Stop {
@@ -503,6 +512,7 @@ impl Stop {
             Stop::MaxStrain => "reached --max-strain",
             Stop::Fell => "post-peak: q fell below 30 % of the peak",
             Stop::Far => "post-peak: strain reached twice the strain at peak plus 0.5 %",
+            Stop::Peak => "--stop-at-peak: the peak confirmed (0.1 % of axial strain below it)",
         }
     }
 }
@@ -959,8 +969,11 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         // A peak counts once the curve has stayed below it for POST_PEAK_STRAIN of axial
         // strain: at the start of loading q is noise around 0 and must not look like a fall.
         let (peak_q, peak_strain) = (self.st.peak_q, self.st.peak_strain);
-        let past_peak =
-            self.controls.post_peak_stop && ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
+        let confirmed = ea >= peak_strain + POST_PEAK_STRAIN && peak_q > 0.0;
+        if confirmed && self.controls.stop_at_peak {
+            return Ok(Some(Stop::Peak));
+        }
+        let past_peak = self.controls.post_peak_stop && confirmed;
         if past_peak && p.q() < 0.3 * peak_q {
             return Ok(Some(Stop::Fell));
         }
@@ -1070,6 +1083,43 @@ pub fn run<R: Real>(
     run_with::<R>(spec, model, cfg, true, progress)
 }
 
+/// [`run`] with the run controls `controls` (stop rules, time-step safety factor).
+pub fn run_controlled<R: Real>(
+    spec: &Specimen,
+    model: &Model,
+    cfg: &TriaxialConfig,
+    controls: Controls,
+    progress: impl FnMut(f64, f64, f64),
+) -> Result<TriaxialResult> {
+    struct Go<'a, P> {
+        spec: &'a Specimen,
+        model: &'a Model,
+        cfg: &'a TriaxialConfig,
+        controls: Controls,
+        progress: P,
+    }
+    impl<R: Real, P: FnMut(f64, f64, f64)> WithLaw<R> for Go<'_, P> {
+        type Out = Result<TriaxialResult>;
+        fn run<E: EffectSet<R>>(self) -> Self::Out {
+            run_effect_controlled::<R, E>(
+                self.spec,
+                self.model,
+                self.cfg,
+                self.controls,
+                self.progress,
+            )
+        }
+    }
+    let go = Go {
+        spec,
+        model,
+        cfg,
+        controls,
+        progress,
+    };
+    dem_core::law::effects::dispatch::<R, _>(&model.effects, go)
+}
+
 /// [`run`], with the post-peak stop rules optional (see [`Controls::post_peak_stop`]).
 /// The law's effect type is chosen here, once, from the model's effect values.
 pub fn run_with<R: Real>(
@@ -1114,12 +1164,23 @@ pub fn run_effect<R: Real, E: EffectSet<R>>(
     model: &Model,
     cfg: &TriaxialConfig,
     post_peak_stop: bool,
-    mut progress: impl FnMut(f64, f64, f64),
+    progress: impl FnMut(f64, f64, f64),
 ) -> Result<TriaxialResult> {
     let controls = Controls {
         post_peak_stop,
         ..Controls::default()
     };
+    run_effect_controlled::<R, E>(spec, model, cfg, controls, progress)
+}
+
+/// [`run_effect`] with the stop rules of `controls`.
+fn run_effect_controlled<R: Real, E: EffectSet<R>>(
+    spec: &Specimen,
+    model: &Model,
+    cfg: &TriaxialConfig,
+    controls: Controls,
+    mut progress: impl FnMut(f64, f64, f64),
+) -> Result<TriaxialResult> {
     let mut t = Test::<R, E>::new(spec, model, cfg, controls)?;
     let mut snapshots = Vec::new();
     let mut events = |e: Event| match e {
