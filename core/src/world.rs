@@ -322,15 +322,38 @@ fn scatter_pass<R: Real, L: ContactLaw<R>>(
     loads: &mut [Load<R>],
     dt: R,
 ) {
-    for ((c, p), o) in contacts.iter_mut().zip(pairs).zip(outs.iter_mut()) {
-        contact_kernel(law, disks, c, p, o, dt);
-        let li = &mut loads[c.i as usize];
-        li.force += o.force;
-        li.torque += o.torque_i;
-        let lj = &mut loads[c.j as usize];
-        lj.force -= o.force;
-        lj.torque += o.torque_j;
+    if core::mem::size_of::<L::Pair>() == 0 {
+        // A law without pair constants (the Hooke law): stepping through a third, empty array
+        // beside the two cost it 3 instructions per contact (80.8 -> 83.8 in callgrind).
+        let p = L::Pair::default();
+        for (c, o) in contacts.iter_mut().zip(outs.iter_mut()) {
+            scatter_one(law, disks, c, &p, o, loads, dt);
+        }
+        return;
     }
+    for ((c, p), o) in contacts.iter_mut().zip(pairs).zip(outs.iter_mut()) {
+        scatter_one(law, disks, c, p, o, loads, dt);
+    }
+}
+
+/// One contact of [`scatter_pass`]: the law, then the interaction added into both disks.
+#[inline(always)]
+fn scatter_one<R: Real, L: ContactLaw<R>>(
+    law: &L,
+    disks: &[Disk<R>],
+    c: &mut Contact<R, L::History>,
+    p: &L::Pair,
+    o: &mut Interaction<R>,
+    loads: &mut [Load<R>],
+    dt: R,
+) {
+    contact_kernel(law, disks, c, p, o, dt);
+    let li = &mut loads[c.i as usize];
+    li.force += o.force;
+    li.torque += o.torque_i;
+    let lj = &mut loads[c.j as usize];
+    lj.force -= o.force;
+    lj.torque += o.torque_j;
 }
 
 // Kept out of line so profiles show the stages of a step apart.
