@@ -32,7 +32,8 @@ const MAGIC: &[u8; 8] = b"dem-ckpt";
 /// Layout version: bump whenever a command's checkpointed state changes shape (3: diagnose
 /// keeps replica specimens and each run's residuals; 4: diagnose's `--stop-after`, and
 /// calibrate's replica specimens; 5: the unload-reload cycles of triaxial and uniaxial; 6:
-/// diagnose's per-replica features; 7: diagnose's next-test grid).
+/// diagnose's per-replica features; 7: diagnose's next-test grid, and `--stop-at-peak` in the
+/// compression tests' controls and calibrate's job).
 pub const FORMAT: u32 = 7;
 /// Default interval between checkpoints, steps: about a minute and a half of the full default
 /// specimen on 2 cores, and a negligible cost (one file of a few MB) at that interval.
