@@ -203,13 +203,13 @@ fn next_test_on_a_campaign_at_one_rate(d: &serde_json::Value) {
         "{template}"
     );
     assert!(
-        template.contains(&format!("\n{best},triaxial,")),
+        template.contains(&format!("\n{best},uniaxial,0,")),
         "{template}"
     );
     assert!(nt["sentence"]
         .as_str()
         .unwrap()
-        .starts_with("run a triaxial test at "));
+        .starts_with("run a uniaxial test at "));
 }
 
 /// The campaign made with rolling resistance on shifted base parameters

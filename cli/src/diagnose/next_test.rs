@@ -352,17 +352,7 @@ pub fn ranked(seps: &[Option<Separation>]) -> Vec<usize> {
 mod tests {
     use super::*;
     use crate::diagnose::decision::Thresholds;
-
-    fn sig(d: Vec<f64>) -> Signature {
-        Signature {
-            strengths: vec![0.5, 1.0],
-            deltas: vec![
-                DVector::from_vec(d.iter().map(|x| 0.5 * x).collect()),
-                DVector::from_vec(d),
-            ],
-            max: 1.5,
-        }
-    }
+    use crate::diagnose::signatures::tests::sig;
 
     /// Two effects that the campaign's two features cannot tell apart (the same signature),
     /// one knob along neither.

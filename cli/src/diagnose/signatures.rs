@@ -268,10 +268,11 @@ impl Space {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    fn sig(d: Vec<f64>) -> Signature {
+    /// A signature measured at 0.5 and 1 with the change `d` at 1, linear through the origin.
+    pub(crate) fn sig(d: Vec<f64>) -> Signature {
         Signature {
             strengths: vec![0.5, 1.0],
             deltas: vec![

@@ -1121,45 +1121,8 @@ pub fn run_controlled<R: Real>(
 }
 
 /// [`run`], with the post-peak stop rules optional (see [`Controls::post_peak_stop`]).
-/// The law's effect type is chosen here, once, from the model's effect values.
+/// The law's effect type is chosen once, from the model's effect values.
 pub fn run_with<R: Real>(
-    spec: &Specimen,
-    model: &Model,
-    cfg: &TriaxialConfig,
-    post_peak_stop: bool,
-    progress: impl FnMut(f64, f64, f64),
-) -> Result<TriaxialResult> {
-    struct Go<'a, P> {
-        spec: &'a Specimen,
-        model: &'a Model,
-        cfg: &'a TriaxialConfig,
-        post_peak_stop: bool,
-        progress: P,
-    }
-    impl<R: Real, P: FnMut(f64, f64, f64)> WithLaw<R> for Go<'_, P> {
-        type Out = Result<TriaxialResult>;
-        fn run<E: EffectSet<R>>(self) -> Self::Out {
-            run_effect::<R, E>(
-                self.spec,
-                self.model,
-                self.cfg,
-                self.post_peak_stop,
-                self.progress,
-            )
-        }
-    }
-    let go = Go {
-        spec,
-        model,
-        cfg,
-        post_peak_stop,
-        progress,
-    };
-    dem_core::law::effects::dispatch::<R, _>(&model.effects, go)
-}
-
-/// [`run_with`] with the effect type `E`.
-pub fn run_effect<R: Real, E: EffectSet<R>>(
     spec: &Specimen,
     model: &Model,
     cfg: &TriaxialConfig,
@@ -1170,10 +1133,10 @@ pub fn run_effect<R: Real, E: EffectSet<R>>(
         post_peak_stop,
         ..Controls::default()
     };
-    run_effect_controlled::<R, E>(spec, model, cfg, controls, progress)
+    run_controlled::<R>(spec, model, cfg, controls, progress)
 }
 
-/// [`run_effect`] with the stop rules of `controls`.
+/// [`run_controlled`] with the effect type `E`.
 fn run_effect_controlled<R: Real, E: EffectSet<R>>(
     spec: &Specimen,
     model: &Model,
