@@ -148,8 +148,16 @@ def table(args):
         nt = first.get("next_test")
         a = load(os.path.join(args.out, "after", f"{name}-asked.json"))
         r = load(os.path.join(args.out, "after", f"{name}-random.json"))
-        if nt and (a is None or r is None):
+        if nt and a is None:
             missing.append(name)
+            continue
+        if nt and r is None:
+            # The asked arm alone: shown, not counted (the figures below are paired).
+            missing.append(name + " (random arm)")
+            rows.append(f"| {name} | {t} | {c['value']} | {first['decision']} "
+                        f"{first['recommended'] or ''} | {nt['test']} | {a['decision']} "
+                        f"{a['recommended'] or ''} | "
+                        f"{nt['grid'][random_choice(name, first)]['test']} | (not run yet) |")
             continue
         n += 1
         b0 = named(t, first)
