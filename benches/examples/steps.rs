@@ -44,16 +44,7 @@ fn checksum<R: Real, L: ContactLaw<R>>(w: &World<R, L, Heap>) -> u64 {
         h = h.wrapping_mul(0x0100_0000_01b3);
     };
     for d in w.disks() {
-        for v in [
-            d.pos.x(),
-            d.pos.y(),
-            d.pos_lo.x(),
-            d.pos_lo.y(),
-            d.vel.x(),
-            d.vel.y(),
-            d.spin,
-            d.rot,
-        ] {
+        for v in d.state() {
             eat(v);
         }
     }

@@ -40,6 +40,21 @@ pub struct Disk<R: Real> {
 }
 
 impl<R: Real> Disk<R> {
+    /// What a step carries over to the next (centre in both parts, velocity, spin, rotation):
+    /// the values whose bits a determinism check compares.
+    pub fn state(&self) -> [R; 8] {
+        [
+            self.pos.x(),
+            self.pos.y(),
+            self.pos_lo.x(),
+            self.pos_lo.y(),
+            self.vel.x(),
+            self.vel.y(),
+            self.spin,
+            self.rot,
+        ]
+    }
+
     /// A disk at rest of radius `r` and density `rho` (kg/m^3) at unit thickness.
     pub fn new(pos: V2<R>, radius: R, density: R) -> Self {
         let mass = density * R::PI * radius * radius * R::of(THICKNESS);

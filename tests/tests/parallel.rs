@@ -8,16 +8,7 @@ use dem_tests::*;
 fn snapshot<R: Real, L: ContactLaw<R>>(w: &TestWorld<R, L>) -> Vec<u64> {
     let mut out = Vec::new();
     for d in w.disks() {
-        for v in [
-            d.pos.x(),
-            d.pos.y(),
-            d.pos_lo.x(),
-            d.pos_lo.y(),
-            d.vel.x(),
-            d.vel.y(),
-            d.spin,
-            d.rot,
-        ] {
+        for v in d.state() {
             out.push(v.f64().to_bits());
         }
     }

@@ -81,16 +81,7 @@ pub fn checksum<R: Real>(w: &DeviceWorld<R>) -> u64 {
         }
     };
     for d in w.disks() {
-        for v in [
-            d.pos.x(),
-            d.pos.y(),
-            d.pos_lo.x(),
-            d.pos_lo.y(),
-            d.vel.x(),
-            d.vel.y(),
-            d.spin,
-            d.rot,
-        ] {
+        for v in d.state() {
             eat(v);
         }
     }
