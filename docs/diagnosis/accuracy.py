@@ -52,6 +52,16 @@ def share(k, n):
     return f"{k}/{n} = {100 * k / max(n, 1):.0f} % (95 %: {100 * lo:.0f}-{100 * hi:.0f} %)"
 
 
+def write_table(lines, out, name):
+    """Writes the table to OUT/NAME atomically (a reader never sees half of it); returns it."""
+    text = "\n".join(lines) + "\n"
+    tmp = os.path.join(out, f".{name}.tmp")
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, os.path.join(out, name))
+    return text
+
+
 def read_truth(path):
     """truth.toml's [[campaign]] blocks, as dicts (the few keys make.py writes)."""
     out, cur = [], None
@@ -163,12 +173,7 @@ def table(args):
     lines += per
     if missing:
         lines += ["", f"missing ({len(missing)}): " + ", ".join(missing)]
-    text = "\n".join(lines) + "\n"
-    tmp = os.path.join(args.out, ".accuracy.md.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, os.path.join(args.out, "accuracy.md"))
-    return text
+    return write_table(lines, args.out, "accuracy.md")
 
 
 def main():

@@ -36,7 +36,7 @@ import threading
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
-from accuracy import EFFECTS, SCORED, read_truth, share  # noqa: E402
+from accuracy import EFFECTS, SCORED, read_truth, share, write_table  # noqa: E402
 
 
 def run_diagnose(args, measured, out_json, extra):
@@ -201,12 +201,7 @@ def table(args):
         lines += [f"| {a} | {b} | {p:.1f} | {q:.1f} |" for a, b, p, q in pred_ach]
     if missing:
         lines += ["", f"missing ({len(missing)}): " + ", ".join(missing)]
-    text = "\n".join(lines) + "\n"
-    tmp = os.path.join(args.out, ".next_test.md.tmp")
-    with open(tmp, "w") as f:
-        f.write(text)
-    os.replace(tmp, os.path.join(args.out, "next_test.md"))
-    return text
+    return write_table(lines, args.out, "next_test.md")
 
 
 def main():
