@@ -52,6 +52,30 @@ def share(k, n):
     return f"{k}/{n} = {100 * k / max(n, 1):.0f} % (95 %: {100 * lo:.0f}-{100 * hi:.0f} %)"
 
 
+def run_diagnose(bin_, out, measured, result, extra):
+    """`dem-cli diagnose --json` on `measured`, one thread, in OUT/runs/NAME (NAME from
+    `result`, its log beside it); the JSON kept in `result` (atomically) and returned, or None
+    when the run failed. A result already there is read, not run again."""
+    if os.path.exists(result):
+        with open(result) as f:
+            return json.load(f)
+    name = os.path.basename(result)[:-5]
+    run = os.path.join(out, "runs", name)
+    subprocess.run(["rm", "-rf", run], check=True)
+    cmd = [bin_, "diagnose", "--measured", measured, "--threads", "1", "--out", run,
+           "--json"] + extra
+    with open(run + ".log", "w") as log:
+        r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=log, text=True)
+    if r.returncode != 0:
+        print(f"{name}: diagnose failed ({r.returncode}), see {run}.log", file=sys.stderr)
+        return None
+    tmp = result + ".tmp"
+    with open(tmp, "w") as f:
+        f.write(r.stdout)
+    os.replace(tmp, result)
+    return json.loads(r.stdout)
+
+
 def write_table(lines, out, name):
     """Writes the table to OUT/NAME atomically (a reader never sees half of it); returns it."""
     text = "\n".join(lines) + "\n"
@@ -92,19 +116,9 @@ def diagnose(args, path, lock):
     result = os.path.join(args.out, "results", name + ".json")
     if os.path.exists(result):
         return name
-    run = os.path.join(args.out, "runs", name)
-    subprocess.run(["rm", "-rf", run], check=True)
-    cmd = [args.bin, "diagnose", "--measured", path, "--rmin", args.rmin, "--strain-rate", "0.5",
-           "--threads", "1", "--out", run, "--json"] + args.flags.split()
-    with open(run + ".log", "w") as log:
-        r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=log, text=True)
-    if r.returncode != 0:
-        print(f"{name}: diagnose failed ({r.returncode}), see {run}.log", file=sys.stderr)
+    if run_diagnose(args.bin, args.out, path, result, ["--rmin", args.rmin, "--strain-rate",
+                                                      "0.5"] + args.flags.split()) is None:
         return name
-    tmp = result + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(r.stdout)
-    os.replace(tmp, result)
     with lock:
         print(f"{name} done", file=sys.stderr)
         table(args)

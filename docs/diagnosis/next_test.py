@@ -36,28 +36,13 @@ import threading
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
+import accuracy  # noqa: E402
 from accuracy import EFFECTS, SCORED, read_truth, share, write_table  # noqa: E402
 
 
 def run_diagnose(args, measured, out_json, extra):
-    if os.path.exists(out_json):
-        with open(out_json) as f:
-            return json.load(f)
-    name = os.path.basename(out_json)[:-5]
-    run = os.path.join(args.out, "runs", name)
-    subprocess.run(["rm", "-rf", run], check=True)
-    cmd = [args.bin, "diagnose", "--measured", measured, "--rmin", args.rmin, "--threads", "1",
-           "--out", run, "--json"] + extra
-    with open(run + ".log", "w") as log:
-        r = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=log, text=True)
-    if r.returncode != 0:
-        print(f"{name}: diagnose failed ({r.returncode}), see {run}.log", file=sys.stderr)
-        return None
-    tmp = out_json + ".tmp"
-    with open(tmp, "w") as f:
-        f.write(r.stdout)
-    os.replace(tmp, out_json)
-    return json.loads(r.stdout)
+    return accuracy.run_diagnose(args.bin, args.out, measured, out_json,
+                                 ["--rmin", args.rmin] + extra)
 
 
 def extend(args, campaign, first_json, choice, out_csv):
