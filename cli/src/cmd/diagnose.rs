@@ -17,11 +17,10 @@ use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
 use crate::compare::campaign::{self, CurveTest, Measured};
 use crate::compare::RunSettings;
-use crate::compare::{
-    build_report, model_max_strain, report, run_campaign, run_test, settings_for, STAGES,
-};
+use crate::compare::{build_report, report, run_campaign, STAGES};
 use crate::diagnose::decision::{self, Decision, Problem};
 use crate::diagnose::features::{self, Sampled, Values, FEATURES};
+use crate::diagnose::lab::{self, LabTest, Raw, Run};
 use crate::diagnose::next_test::{self, GridTest, TestKind};
 use crate::diagnose::noise::{self, Slot};
 use crate::diagnose::report as rep;
@@ -60,7 +59,8 @@ const X_TOLERANCE: f64 = 1e-3;
 #[derive(clap::Args, Debug, Clone)]
 #[command(allow_negative_numbers = true)]
 pub struct DiagnoseArgs {
-    /// The campaign (two or more curve tests) and the model runs.
+    /// The campaign (two or more curves: triaxial and uniaxial, and TWHC tests beside them)
+    /// and the model runs.
     #[command(flatten)]
     pub campaign: CampaignArgs,
     /// The effects to try, comma-separated (default: every registered effect; `dem-cli
@@ -104,7 +104,8 @@ pub struct DiagnoseArgs {
     #[arg(long, value_name = "PRIOR", default_value = "preset")]
     pub noise_prior: NoisePrior,
     /// Kinds of lab test the next test is chosen from, when the decision asks for one
-    /// (`undecided`, or `none` without the power to have seen an effect): uniaxial, triaxial.
+    /// (`undecided`, or `none` without the power to have seen an effect): uniaxial, triaxial,
+    /// twhc (one test at the model's pressure rate; needs --rmin 1.41 or finer).
     #[arg(
         long,
         value_name = "K1,K2",
@@ -142,23 +143,24 @@ pub const MAX_RATE_FACTOR: f64 = 100.0;
 
 /// The next test's grid from the flags: the tests the campaign does not have, refused
 /// before any run when a flag is out of range or nothing is left.
-fn next_grid(a: &DiagnoseArgs, tests: &[CurveTest], model_rate: f64) -> Result<Vec<GridTest>> {
+fn next_grid(a: &DiagnoseArgs, tests: &[LabTest], model_rate: f64) -> Result<Vec<GridTest>> {
     if a.no_next_test {
         return Ok(Vec::new());
     }
     let mut kinds = Vec::new();
     for k in &a.next_test_kinds {
-        let kind =
-            match k.trim() {
-                "uniaxial" => TestKind::Uniaxial,
-                "triaxial" => TestKind::Triaxial,
-                "twhc" => return Err(CliError::bad(
+        let kind = match k.trim() {
+            "uniaxial" => TestKind::Uniaxial,
+            "triaxial" => TestKind::Triaxial,
+            "twhc" => TestKind::Twhc,
+            _ => {
+                return Err(CliError::bad(
                     "--next-test-kinds",
                     k,
-                    "uniaxial, triaxial (a TWHC test cannot be asked for yet: docs/diagnosis.md)",
-                )),
-                _ => return Err(CliError::bad("--next-test-kinds", k, "uniaxial, triaxial")),
-            };
+                    "uniaxial, triaxial, twhc",
+                ))
+            }
+        };
         if !kinds.contains(&kind) {
             kinds.push(kind);
         }
@@ -174,6 +176,7 @@ fn next_grid(a: &DiagnoseArgs, tests: &[CurveTest], model_rate: f64) -> Result<V
     }
     let lab = tests
         .iter()
+        .filter_map(LabTest::curve)
         .map(|t| t.strain_rate.unwrap_or(model_rate))
         .fold(f64::INFINITY, f64::min);
     for &f in &a.next_test_rates {
@@ -190,12 +193,15 @@ fn next_grid(a: &DiagnoseArgs, tests: &[CurveTest], model_rate: f64) -> Result<V
     }
     let existing: Vec<(TestKind, f64, f64)> = tests
         .iter()
-        .map(|t| {
-            let k = match t.kind {
-                campaign::Kind::Uniaxial => TestKind::Uniaxial,
-                _ => TestKind::Triaxial,
-            };
-            (k, t.confining, t.strain_rate.unwrap_or(model_rate))
+        .map(|t| match t {
+            LabTest::Curve(t) => {
+                let k = match t.kind {
+                    campaign::Kind::Uniaxial => TestKind::Uniaxial,
+                    _ => TestKind::Triaxial,
+                };
+                (k, t.confining, t.strain_rate.unwrap_or(model_rate))
+            }
+            LabTest::Twhc { .. } => (TestKind::Twhc, 0.0, 0.0),
         })
         .collect();
     let grid = next_test::Grid {
@@ -227,19 +233,24 @@ fn next_grid(a: &DiagnoseArgs, tests: &[CurveTest], model_rate: f64) -> Result<V
     Ok(out)
 }
 
-/// A grid test as a curve test without a measurement: the campaign's strain window at its
-/// first test's point count, q and lateral strain zero (only the model's curve is read).
-fn grid_curve(g: &GridTest, tests: &[CurveTest]) -> CurveTest {
+/// A grid test as a test without a measurement: a compression test on the campaign's strain
+/// window at its first curve's point count, q and lateral strain zero (only the model's curve
+/// is read); a TWHC test on the pressures its runs reach.
+fn grid_test(g: &GridTest, tests: &[LabTest]) -> LabTest {
+    if g.kind == TestKind::Twhc {
+        return lab::grid_twhc(g.name());
+    }
+    let tests: Vec<&CurveTest> = tests.iter().filter_map(LabTest::curve).collect();
     let last = tests
         .iter()
         .map(|t| t.strain.last().copied().unwrap_or(0.0))
         .fold(0.0, f64::max);
     let n = tests.first().map_or(0, |t| t.strain.len()).max(11);
-    CurveTest {
+    LabTest::Curve(CurveTest {
         name: g.name(),
         kind: match g.kind {
             TestKind::Uniaxial => campaign::Kind::Uniaxial,
-            TestKind::Triaxial => campaign::Kind::Triaxial,
+            _ => campaign::Kind::Triaxial,
         },
         confining: g.confining,
         strain_rate: Some(g.strain_rate),
@@ -251,7 +262,7 @@ fn grid_curve(g: &GridTest, tests: &[CurveTest]) -> CurveTest {
             file: "(next-test grid)".into(),
             line: 0,
         },
-    }
+    })
 }
 
 /// diagnose's default strain rate of the model runs, 1/s: four times compare's, since a
@@ -335,9 +346,7 @@ impl Job {
 
     /// The measurement read again (refused if a file changed since the start).
     fn measured(&self) -> Result<Vec<Measured>> {
-        let m = campaign::read_fingerprinted(&self.files, &self.tests, "the diagnosis")?;
-        campaign::refuse_twhc(&m, "the diagnosis")?;
-        Ok(m)
+        campaign::read_fingerprinted(&self.files, &self.tests, "the diagnosis")
     }
 
     fn effects(&self) -> Vec<&'static EffectDoc> {
@@ -348,16 +357,37 @@ impl Job {
     }
 }
 
-/// The curve tests of a campaign, refused unless there are two or more and nothing else.
-fn curves(measured: Vec<Measured>) -> Result<Vec<CurveTest>> {
+/// Fewest points of a measured TWHC curve: the elastic line is fitted over 5 to 30 % of its
+/// largest pressure and failure is looked for past it, so a curve sampled more coarsely
+/// defines neither.
+pub const MIN_TWHC_POINTS: usize = 12;
+
+/// The curve tests of a campaign (compression and TWHC curves), refused unless there are two
+/// or more, one of them a compression curve, and nothing else.
+fn lab_tests(measured: Vec<Measured>) -> Result<Vec<LabTest>> {
     let mut out = Vec::new();
     for m in measured {
         match m {
-            Measured::Curve(t) => out.push(t),
+            Measured::Curve(t) => out.push(LabTest::Curve(t)),
+            Measured::Twhc(t) => {
+                if t.pressure.len() < MIN_TWHC_POINTS {
+                    return Err(CliError::bad(
+                        &format!("--measured (twhc test {})", t.name),
+                        format!("{} points", t.pressure.len()),
+                        &format!(
+                            "{MIN_TWHC_POINTS} or more points of pressure_mpa, convergence_mm (the elastic line is fitted over 5 to 30 % of the largest pressure, failure looked for past it)"
+                        ),
+                    ));
+                }
+                out.push(LabTest::Twhc {
+                    test: t,
+                    grid: false,
+                })
+            }
             other => {
                 return Err(CliError::Input(format!(
-                    "--measured: test {} is not a triaxial or uniaxial curve; diagnose ranks \
-                     effects on compression curves only (select curves with --test)",
+                    "--measured: test {} is a table of scalar properties; diagnose reads \
+                     triaxial, uniaxial and TWHC curves (select curves with --test)",
                     other.name()
                 )))
             }
@@ -369,27 +399,20 @@ fn curves(measured: Vec<Measured>) -> Result<Vec<CurveTest>> {
             format!(
                 "{} ({})",
                 out.len(),
-                out.iter()
-                    .map(|t| t.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                out.iter().map(|t| t.name()).collect::<Vec<_>>().join(", ")
             ),
             "2 or more: the held-out errors fit on all tests but one and predict the one left \
              out, so a single test leaves nothing to fit on (for one test use `dem-cli calibrate`)",
         ));
     }
+    if out.iter().all(LabTest::is_twhc) {
+        return Err(CliError::bad(
+            "--measured (curve tests)",
+            "TWHC tests only",
+            "at least one triaxial or uniaxial curve beside the TWHC tests (the base knobs need the modulus and strength a compression curve gives)",
+        ));
+    }
     Ok(out)
-}
-
-/// What one model run of one test on the replicas gave: the pointwise score of the mean curve
-/// and its residual vector (for the calibration and the reports), the mean curve at the
-/// measured strains, and each replica's features (for the noise).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Run {
-    score: Score,
-    residual: Vec<f64>,
-    mean: Sampled,
-    replicas: Vec<Values>,
 }
 
 /// One cached model run: the model's key, the test, what it gave.
@@ -400,8 +423,12 @@ type CacheKey = (u64, usize);
 
 /// Runs and scores the model through tests, through the cache.
 struct Evaluator<'a> {
-    tests: &'a [CurveTest],
+    tests: &'a [LabTest],
     specs: &'a [Specimen],
+    /// The annulus cut from each replica (empty when no test is a TWHC test).
+    annuli: &'a [Specimen],
+    /// Disks of each test's specimen (the replica's, or its annulus's): the prior's scale.
+    disks: Vec<usize>,
     settings: RunSettings,
     pool: &'a rayon::ThreadPool,
     cache: Mutex<BTreeMap<CacheKey, Run>>,
@@ -450,31 +477,11 @@ impl Evaluator<'_> {
                 }
                 let (m, i) = &pairs[j];
                 let t = &self.tests[*i];
-                let curves: Vec<Vec<_>> = (0..self.specs.len())
+                let raws: Vec<Raw> = (0..self.specs.len())
                     .into_par_iter()
-                    .map(|k| {
-                        run_test(
-                            &self.specs[k],
-                            m,
-                            &settings_for(t, &self.settings).replica(k),
-                            t.confining,
-                            model_max_strain(t),
-                            false,
-                        )
-                        .map(|r| r.curve)
-                    })
+                    .map(|k| t.run(&self.specs[k], self.annuli.get(k), m, &self.settings, k))
                     .collect::<Result<_>>()?;
-                let mean = diagnose::mean_curve(&curves);
-                let (score, residual) = diagnose::assess(t, &mean);
-                let run = Run {
-                    score,
-                    residual,
-                    mean: features::resample(t, &mean),
-                    replicas: curves
-                        .iter()
-                        .map(|c| features::masked(&features::resample(t, c), &self.masks[*i]))
-                        .collect(),
-                };
+                let run = t.evaluate(&raws, &self.masks[*i]);
                 self.cache.lock().expect("cache").insert(keys[j], run);
                 self.save()?;
                 let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -648,9 +655,15 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
             &format!("0 to {MAX_CAMPAIGN_REPLICAS} (0: the campaign's specimens do not scatter)"),
         ));
     }
-    let tests = curves(job.measured()?)?;
+    let measured = job.measured()?;
+    crate::compare::twhc::check_flags(&measured, &a.specimen)?;
+    let tests = lab_tests(measured.clone())?;
     enough_features(&tests)?;
     job.grid = next_grid(a, &tests, job.strain_rate)?;
+    let grid_twhc = job.grid.iter().any(|g| g.kind == TestKind::Twhc);
+    if grid_twhc && a.specimen.specimen.is_empty() {
+        twhc_resolution(a.specimen.rmin, a.specimen.rratio)?;
+    }
     let dir = output_dir(a.out.as_ref(), "diagnose")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
@@ -674,6 +687,17 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         .map(|s| s.to_text())
         .collect();
     job.pack_flags = sp.pack_flags(job.specimens.len());
+    if grid_twhc || tests.iter().any(LabTest::is_twhc) {
+        let specs = parse_replicas(&job.specimens, "the diagnosis's")?;
+        for s in &specs {
+            if grid_twhc {
+                twhc_resolution(s.rmin, s.rratio)?;
+            }
+        }
+        // An annulus only for TWHC tests, disks fine enough for the hole: as compare checks.
+        crate::compare::twhc::check_specimens(&measured, &specs, &sp.specimen)?;
+        annuli_of(&specs)?;
+    }
     if job.noise_prior == NoisePrior::None && job.specimens.len() < MIN_REPLICAS_WITHOUT_PRIOR {
         return Err(CliError::bad(
             "--replicas",
@@ -702,14 +726,40 @@ pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
     execute(dir, &job, cache)
 }
 
+/// Refuses a TWHC test in the next test's grid at a resolution whose borehole is too few
+/// disks across (the grid then holds a test the model cannot run).
+fn twhc_resolution(rmin: f64, rratio: f64) -> Result<()> {
+    crate::compare::twhc::check_resolution("twhc", rmin, rratio).map_err(|e| {
+        CliError::bad(
+            "--next-test-kinds",
+            "twhc",
+            &format!("a TWHC test the model can run: {e}"),
+        )
+    })
+}
+
+/// The annulus of each replica, for the TWHC tests: the middle of the block cut, as compare
+/// cuts it.
+fn annuli_of(specs: &[Specimen]) -> Result<Vec<Specimen>> {
+    specs
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            crate::compare::twhc::annulus_of(s).map_err(|e| {
+                CliError::Input(format!("replica specimen {k}: a TWHC test's annulus: {e}"))
+            })
+        })
+        .collect()
+}
+
 /// Refuses a campaign whose tests define too few features to project the base knobs out of.
-fn enough_features(tests: &[CurveTest]) -> Result<()> {
+fn enough_features(tests: &[LabTest]) -> Result<()> {
     let knobs = calibrate::DEFAULT_FIT.len();
     let per: Vec<(String, usize)> = tests
         .iter()
         .map(|t| {
-            let m = features::defined(&features::measured(t));
-            (t.name.clone(), m.iter().filter(|&&x| x).count())
+            let m = features::defined(&t.measured());
+            (t.name().to_string(), m.iter().filter(|&&x| x).count())
         })
         .collect();
     let total: usize = per.iter().map(|p| p.1).sum();
@@ -751,23 +801,36 @@ const CONFUSION_SEED: u64 = 0xc0f0_5e55;
 const MISFIT_NAMED: f64 = 2.5;
 
 fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
-    let tests = curves(job.measured()?)?;
+    let tests = lab_tests(job.measured()?)?;
     let specs = parse_replicas(&job.specimens, "the diagnosis's")?;
+    let twhc =
+        tests.iter().any(LabTest::is_twhc) || job.grid.iter().any(|g| g.kind == TestKind::Twhc);
+    let annuli = if twhc { annuli_of(&specs)? } else { Vec::new() };
     let pool = crate::args::thread_pool(job.threads)?;
     crate::interrupt::install();
     // The next test's grid runs after the campaign's tests, as tests without a measurement:
     // every feature read off the model's curve.
     let mut run_tests = tests.clone();
-    run_tests.extend(job.grid.iter().map(|g| grid_curve(g, &tests)));
+    run_tests.extend(job.grid.iter().map(|g| grid_test(g, &tests)));
+    let disks = |t: &LabTest| {
+        let s = if t.is_twhc() {
+            annuli.first()
+        } else {
+            specs.first()
+        };
+        s.map_or(1, |s| s.disks.len())
+    };
     let ev = Evaluator {
         tests: &run_tests,
         specs: &specs,
+        annuli: &annuli,
+        disks: run_tests.iter().map(disks).collect(),
         settings: job.settings(),
         pool: &pool,
         cache: Mutex::new(cache.into_iter().map(|(k, i, r)| ((k, i), r)).collect()),
         masks: tests
             .iter()
-            .map(|t| features::defined(&features::measured(t)))
+            .map(|t| features::defined(&t.measured()))
             .chain(job.grid.iter().map(|_| [true; features::COUNT]))
             .collect(),
         dir,
@@ -823,7 +886,7 @@ enum Reached {
     All(Diagnosis),
 }
 
-fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[CurveTest]) -> Result<Reached> {
+fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[LabTest]) -> Result<Reached> {
     let n = tests.len();
     let all: Vec<usize> = (0..n).collect();
     let base_knobs = calibrate::knobs(&[])?;
@@ -937,40 +1000,47 @@ struct Analysis {
 
 fn analyse(
     job: &Job,
-    tests: &[CurveTest],
+    tests: &[LabTest],
     masks: &[[bool; features::COUNT]],
+    disks: &[usize],
     d: &Diagnosis,
 ) -> Result<Analysis> {
     let n = tests.len();
-    let measured: Vec<Values> = tests
-        .iter()
-        .map(|t| features::extract(&features::measured(t)))
-        .collect();
+    let measured_curves: Vec<Sampled> = tests.iter().map(LabTest::measured).collect();
+    let measured: Vec<Values> = measured_curves.iter().map(features::extract).collect();
     let means: Vec<Vec<Values>> = d
         .runs
         .iter()
         .map(|rs| {
             rs.iter()
                 .enumerate()
-                .map(|(i, r)| features::masked(&r.mean, &masks[i]))
+                .map(|(i, r)| tests[i].values(r, &masks[i]))
                 .collect()
         })
         .collect();
     let mut slots = Vec::new();
     let mut left_out = Vec::new();
     for i in 0..n {
-        for (f, feat) in FEATURES.iter().enumerate() {
+        // A compression curve's slots, or a TWHC curve's.
+        let own = if tests[i].is_twhc() {
+            features::COMPRESSION..features::COUNT
+        } else {
+            0..features::COMPRESSION
+        };
+        for (f, feat) in FEATURES.iter().enumerate().filter(|(f, _)| own.contains(f)) {
             if measured[i][f].is_none() {
                 left_out.push(format!(
                     "{} {}: not defined by the measured curve",
-                    tests[i].name, feat.0
+                    tests[i].name(),
+                    feat.0
                 ));
                 continue;
             }
             if means.iter().any(|m| m[i][f].is_none()) {
                 left_out.push(format!(
                     "{} {}: not defined by some model run",
-                    tests[i].name, feat.0
+                    tests[i].name(),
+                    feat.0
                 ));
                 continue;
             }
@@ -1034,7 +1104,6 @@ fn analyse(
         })
         .filter(|v: &Vec<DVector<f64>>| v.len() == k)
         .collect();
-    let disks = parse_disk_count(&job.specimens);
     let (one, source) = noise::packing(
         &replica_sets,
         &f0,
@@ -1049,13 +1118,28 @@ fn analyse(
     };
     let base_curves: Vec<Sampled> = d.runs[0].iter().map(|r| r.mean.clone()).collect();
     let meas = noise::measurement(
-        tests,
+        &measured_curves,
         &base_curves,
         masks,
         &slots,
         job.seed ^ MEASUREMENT_SEED,
     );
-    let cov = &one * (1.0 / k.max(1) as f64 + campaign) + &meas;
+    // The model's replica mean scatters by one packing's covariance / K on every test; the
+    // campaign's compression curves are means of M packings, shared across its tests, and a
+    // TWHC test is one specimen (a mean of annuli that fail at different pressures fails
+    // nowhere: the hidden-effect maker takes the first packing's), so between two TWHC
+    // features the campaign's part is one packing's, and 1/M otherwise.
+    let twhc_slot: Vec<bool> = slots.iter().map(|&(i, _)| tests[i].is_twhc()).collect();
+    let cov = DMatrix::from_fn(m, m, |r, c| {
+        let part = if job.campaign_replicas == 0 {
+            0.0
+        } else if twhc_slot[r] && twhc_slot[c] {
+            1.0
+        } else {
+            campaign
+        };
+        one[(r, c)] * (1.0 / k.max(1) as f64 + part)
+    }) + &meas;
     let problem = Problem {
         residual: r,
         cov,
@@ -1099,20 +1183,12 @@ fn analyse(
     })
 }
 
-/// Disks in the first replica specimen (the prior's size scaling).
-fn parse_disk_count(specimens: &[String]) -> usize {
-    specimens
-        .first()
-        .and_then(|t| Specimen::parse(t, "replica").ok())
-        .map_or(1, |s| s.disks.len())
-}
-
 /// The outputs of a diagnosis stopped by `--stop-after`: diagnose.json with what is known
 /// (and baseline.toml once the baseline is calibrated), no checkpoint left to resume.
 fn finish_early(
     dir: &Path,
     job: &Job,
-    tests: &[CurveTest],
+    tests: &[LabTest],
     ev: &Evaluator,
     early: Reached,
 ) -> Result<()> {
@@ -1142,7 +1218,7 @@ fn finish_early(
         }
         Reached::All(_) => unreachable!("a full diagnosis finishes in `finish`"),
     };
-    baseline["tests"] = serde_json::json!(tests.iter().map(|t| t.name.clone()).collect::<Vec<_>>());
+    baseline["tests"] = serde_json::json!(tests.iter().map(|t| t.name()).collect::<Vec<_>>());
     let v = serde_json::json!({
         "complete": true,
         "stopped_after": stage.name(),
@@ -1177,7 +1253,7 @@ fn finish_early(
 fn next_test_of(
     ev: &Evaluator,
     job: &Job,
-    tests: &[CurveTest],
+    tests: &[LabTest],
     d: &Diagnosis,
     a: &Analysis,
 ) -> Result<Option<rep::NextTest>> {
@@ -1216,7 +1292,23 @@ fn next_test_of(
         job.grid.len(),
         pairs.len()
     );
-    let flat = ev.assess(&pairs)?;
+    // A grid test whose model runs fail (an unstable run at a rate or stress the campaign never
+    // asked of the model) is left out of the ranking, said why, and the others go on; the
+    // campaign's own runs are not at stake here.
+    let mut failed: Vec<String> = Vec::new();
+    let mut grid_runs: Vec<Option<Vec<Run>>> = Vec::with_capacity(job.grid.len());
+    for (g, chunk) in pairs.chunks(per).enumerate() {
+        match ev.assess(chunk) {
+            Ok(r) => grid_runs.push(Some(r)),
+            Err(e @ CliError::Interrupted(_)) => return Err(e),
+            Err(e) => {
+                let why = format!("{}: a model run failed: {e}", job.grid[g].name());
+                eprintln!("next test: {why}");
+                failed.push(why);
+                grid_runs.push(None);
+            }
+        }
+    }
     let k = job.specimens.len();
     let campaign = if job.campaign_replicas == 0 {
         0.0
@@ -1224,24 +1316,37 @@ fn next_test_of(
         1.0 / job.campaign_replicas as f64
     };
     let scale = 1.0 / k.max(1) as f64 + campaign;
-    let disks = parse_disk_count(&job.specimens);
     // The lab measures the new test as it measured the campaign: each feature's measurement
-    // noise relative to its value, averaged over the campaign's tests; a feature no campaign
-    // test defines is not measured in the new one either.
+    // noise relative to its value, averaged over the campaign's tests; a compression feature
+    // no campaign test defines is not measured in the new one either. A TWHC test asked of a
+    // campaign without one is taken as measured to `TWHC_MEASUREMENT_REL`.
     let mut rel = [(0.0f64, 0usize); features::COUNT];
     for (r, &(_, f)) in a.slots.iter().enumerate() {
         rel[f].0 += a.sd_measurement[r] / a.baseline[r].abs().max(noise::PRIOR_SCALE[f]);
         rel[f].1 += 1;
     }
+    if !tests.iter().any(LabTest::is_twhc) {
+        for (j, &x) in TWHC_MEASUREMENT_REL.iter().enumerate() {
+            rel[features::COMPRESSION + j] = (x, 1);
+        }
+    }
     let ff = a.thresholds.false_alarm;
     let mut seps = Vec::with_capacity(job.grid.len());
-    for g in 0..job.grid.len() {
-        let runs = &flat[g * per..(g + 1) * per];
+    for (g, runs) in grid_runs.iter().enumerate() {
+        let Some(runs) = runs else {
+            seps.push(None);
+            continue;
+        };
+        let grid_test = &ev.tests[n + g];
         let vals: Vec<Values> = runs
             .iter()
-            .map(|r| features::masked(&r.mean, &[true; features::COUNT]))
+            .map(|r| grid_test.values(r, &[true; features::COUNT]))
             .collect();
-        let base = features::extract(&runs[0].mean);
+        let base = if grid_test.is_twhc() {
+            vals[0]
+        } else {
+            features::extract(&runs[0].mean)
+        };
         let kept: Vec<usize> = (0..features::COUNT)
             .filter(|&f| rel[f].1 > 0 && base[f].is_some() && vals.iter().all(|v| v[f].is_some()))
             .collect();
@@ -1281,7 +1386,7 @@ fn next_test_of(
             &sets,
             &f0,
             &slots,
-            disks,
+            &ev.disks,
             job.noise_prior == NoisePrior::Preset,
         );
         let meas = DMatrix::from_diagonal(&DVector::from_iterator(
@@ -1295,7 +1400,14 @@ fn next_test_of(
             test: n + g,
             jacobian: jac,
             deltas,
-            cov: one * scale + meas,
+            cov: one
+                * (scale
+                    + if grid_test.is_twhc() && campaign > 0.0 {
+                        1.0 - campaign
+                    } else {
+                        0.0
+                    })
+                + meas,
         };
         seps.push(next_test::separation(
             &next_test::augmented(&a.problem, &rows),
@@ -1329,13 +1441,14 @@ fn next_test_of(
     };
     let option = |g: usize| -> Option<rep::TestOption> {
         let t = &job.grid[g];
+        let twhc = t.kind == TestKind::Twhc;
         seps[g].as_ref().map(|s| rep::TestOption {
             test: t.name(),
             kind: t.kind.name(),
             confining_mpa: t.confining / 1e6,
-            strain_rate_per_s: t.strain_rate,
+            strain_rate_per_s: (!twhc).then_some(t.strain_rate),
             rate_factor: t.rate_factor,
-            pressure_rate_mpa_per_s: None,
+            pressure_rate_mpa_per_s: twhc.then_some(crate::cmd::twhc::DEFAULT_PRESSURE_RATE),
             score: score(s),
         })
     };
@@ -1361,15 +1474,26 @@ fn next_test_of(
         100.0 * best.score.pairs_told_apart,
         100.0 * today.chance(),
     );
-    let rated = t.rate_factor != 1.0 || tests.iter().any(|x| x.strain_rate.is_some());
-    let template = format!(
+    let rated = t.rate_factor != 1.0
+        || tests
+            .iter()
+            .filter_map(LabTest::curve)
+            .any(|x| x.strain_rate.is_some());
+    let template = if t.kind == TestKind::Twhc {
+        format!(
+            "test,kind,pressure_mpa,convergence_mm\n{},twhc,PRESSURE_MPA,CONVERGENCE_MM\n",
+            t.name()
+        )
+    } else {
+        format!(
         "test,kind,confining_mpa,axial_strain,lateral_strain,deviatoric_mpa{}\n{},{},{},AXIAL_STRAIN,LATERAL_STRAIN,DEVIATORIC_MPA{}\n",
         if rated { ",strain_rate_per_s" } else { "" },
         t.name(),
         t.kind.name(),
         t.confining / 1e6,
         if rated { format!(",{}", t.strain_rate) } else { String::new() }
-    );
+        )
+    };
     Ok(Some(rep::NextTest {
         best,
         alternatives,
@@ -1380,8 +1504,15 @@ fn next_test_of(
         template,
         grid: (0..job.grid.len()).filter_map(option).collect(),
         model_runs: pairs.len(),
+        failed,
     }))
 }
+
+/// The measurement noise of a TWHC test's features (elastic convergence, failure pressure,
+/// convergence past failure), relative, when the campaign has no TWHC test to read it from:
+/// a borehole gauge reading to a few micrometres on a curve sampled every 0.25 MPa (the
+/// hidden-effect maker's `TWHC_NOISE_MM`), propagated through the features' fits.
+const TWHC_MEASUREMENT_REL: [f64; 3] = [0.02, 0.03, 0.02];
 
 /// What the pointwise error is, for the reports.
 const POINTWISE_ERROR: &str = "per test, the RMS of compare's q error and the volumetric-strain error of the model's curve averaged over the replica specimens; over tests, their RMS";
@@ -1405,13 +1536,13 @@ fn with_unit(v: f64, unit: &str) -> String {
 fn finish(
     dir: &Path,
     job: &Job,
-    tests: &[CurveTest],
+    tests: &[LabTest],
     specs: &[Specimen],
     pool: &rayon::ThreadPool,
     ev: &Evaluator,
     d: Diagnosis,
 ) -> Result<()> {
-    let a = analyse(job, tests, &ev.masks, &d)?;
+    let a = analyse(job, tests, &ev.masks, &ev.disks, &d)?;
     let effects = job.effects();
     let v = &a.verdict;
     let th = &a.thresholds;
@@ -1515,7 +1646,7 @@ fn finish(
         let fv: Vec<Values> = runs
             .iter()
             .enumerate()
-            .map(|(i, r)| features::masked(&r.mean, &ev.masks[i]))
+            .map(|(i, r)| tests[i].values(r, &ev.masks[i]))
             .collect();
         let space = a.problem.space().expect("the space was built once");
         let rv = DVector::from_iterator(
@@ -1545,10 +1676,25 @@ fn finish(
     let next = next_test_of(ev, job, tests, &d, &a)?;
     let best_error = diagnose::rms(ev.scores(&best_model, &all)?.iter().map(|s| s.error));
     // The compare reports of the baseline and of the best model, for the curves and stages.
-    let measured: Vec<Measured> = tests.iter().cloned().map(Measured::Curve).collect();
+    let measured: Vec<Measured> = tests
+        .iter()
+        .map(|t| match t {
+            LabTest::Curve(c) => Measured::Curve(c.clone()),
+            LabTest::Twhc { test, .. } => Measured::Twhc(test.clone()),
+        })
+        .collect();
     let settings = job.settings();
     for (name, m) in [("baseline", &d.baseline), ("best", &best_model)] {
-        let outcomes = run_campaign(&measured, specs, &[], m, &settings, 0.05, pool, &|| {})?;
+        let outcomes = run_campaign(
+            &measured,
+            specs,
+            ev.annuli,
+            m,
+            &settings,
+            0.05,
+            pool,
+            &|| {},
+        )?;
         let (rep0, plots) = build_report(
             &measured,
             &outcomes,
@@ -1662,7 +1808,7 @@ fn finish(
             .enumerate()
             .filter(|(r, _)| x[*r].abs() >= MISFIT_NAMED)
             .map(|(r, &(i, f))| rep::Misfit {
-                test: tests[i].name.clone(),
+                test: tests[i].name().to_string(),
                 feature: FEATURES[f].0,
                 stage: STAGES[FEATURES[f].2],
                 noise_widths: x[r],
@@ -1683,7 +1829,7 @@ fn finish(
     };
     let report = rep::Report {
         complete: true,
-        tests: tests.iter().map(|t| t.name.clone()).collect(),
+        tests: tests.iter().map(|t| t.name().to_string()).collect(),
         measured: job.files.iter().map(|f| f.0.clone()).collect(),
         decision: v.decision.name(),
         recommended: v.recommended.map(|e| effects[e].name.to_string()),
@@ -1721,7 +1867,7 @@ fn finish(
                 .iter()
                 .enumerate()
                 .map(|(r, &(i, f))| rep::FeatureNoise {
-                    test: tests[i].name.clone(),
+                    test: tests[i].name().to_string(),
                     feature: FEATURES[f].0,
                     unit: FEATURES[f].1,
                     measured: a.measured[r],

@@ -95,7 +95,7 @@ pub fn assess(t: &CurveTest, model: &[CurvePoint]) -> (Score, Vec<f64>) {
 
 /// A non-finite score (a model run gone wrong) counts as an error of 1, the whole peak, with
 /// a residual of the same norm, so that a step never heads for it.
-fn finite((s, r): (Score, Vec<f64>)) -> (Score, Vec<f64>) {
+pub(crate) fn finite((s, r): (Score, Vec<f64>)) -> (Score, Vec<f64>) {
     if s.error.is_finite() && r.iter().all(|x| x.is_finite()) {
         return (s, r);
     }

@@ -1,6 +1,8 @@
-//! The measured features of a compression curve that diagnose compares: the modulus, Poisson's
-//! ratio, the crack-damage stress and the dilatancy after it, the peak and its strain, the
-//! post-peak drop and the residual strength (docs/diagnosis.md, "Features").
+//! The measured features of a curve that diagnose compares: of a compression curve the
+//! modulus, Poisson's ratio, the crack-damage stress and the dilatancy after it, the peak and
+//! its strain, the post-peak drop and the residual strength; of a TWHC curve the elastic
+//! convergence, the failure pressure and the convergence past failure (docs/diagnosis.md,
+//! "Features").
 //!
 //! A model curve is read at the measured strains and both are smoothed the same way before
 //! the features are taken, so that a feature is one function of the curve on one grid, for
@@ -8,13 +10,18 @@
 //! the measured curve does not define (no lateral strain, no peak inside its window) is
 //! missing for that test and left out of the fit, not guessed.
 
-use crate::compare::campaign::CurveTest;
+use crate::compare::campaign::{CurveTest, TwhcTest};
 use crate::compare::interpolate;
+use crate::compare::twhc::{CurveOnset, FIT_WINDOW};
 use crate::lab::triaxial::CurvePoint;
+use crate::lab::twhc::{fit_line, FAILURE_FACTOR};
 use serde::{Deserialize, Serialize};
 
-/// Features per test.
-pub const COUNT: usize = 8;
+/// Feature slots per test: a compression curve fills the first [`COMPRESSION`], a TWHC
+/// curve the rest, so that one index names one feature whatever the test.
+pub const COUNT: usize = 11;
+/// Slots of a compression curve's features.
+pub const COMPRESSION: usize = 8;
 
 /// The features, in order: name, unit and the curve stage (`compare::STAGES` index) it
 /// describes.
@@ -27,6 +34,9 @@ pub const FEATURES: [(&str, &str, usize); COUNT] = [
     ("peak_strain", "per mille", 2),
     ("post_peak_drop", "-", 3),
     ("residual_q", "MPa", 4),
+    ("elastic_convergence", "mm/MPa", 0),
+    ("failure_pressure", "MPa", 2),
+    ("post_failure_convergence", "mm", 3),
 ];
 
 /// The post-peak drop is read this far past the peak (axial strain).
@@ -43,16 +53,20 @@ pub const SMOOTH_HALF: usize = 2;
 /// One test's features; `None` where the curve does not define one.
 pub type Values = [Option<f64>; COUNT];
 
-/// A curve on the measured strains: axial strain, q (Pa) and the lateral strain when there is
-/// one.
+/// A curve on the measured abscissae: for a compression test axial strain, q (Pa) and the
+/// lateral strain when there is one; for a TWHC test (`twhc`) the external pressure (Pa) in
+/// `strain` and the borehole convergence (m) in `q`, which the same smoothing and noise
+/// treat alike.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sampled {
-    /// Axial strain (the measured one's).
+    /// Axial strain (the measured one's), or the pressure of a TWHC curve.
     pub strain: Vec<f64>,
-    /// Deviatoric stress, Pa.
+    /// Deviatoric stress, Pa, or the convergence of a TWHC curve.
     pub q: Vec<f64>,
     /// Lateral strain (contraction positive).
     pub lateral: Option<Vec<f64>>,
+    /// A TWHC curve: its features are read by [`extract_twhc`].
+    pub twhc: bool,
 }
 
 /// The measured curve as it is.
@@ -61,6 +75,28 @@ pub fn measured(t: &CurveTest) -> Sampled {
         strain: t.strain.clone(),
         q: t.q.clone(),
         lateral: t.lateral.clone(),
+        twhc: false,
+    }
+}
+
+/// A measured TWHC curve as it is.
+pub fn measured_twhc(t: &TwhcTest) -> Sampled {
+    Sampled {
+        strain: t.pressure.clone(),
+        q: t.convergence.clone(),
+        lateral: None,
+        twhc: true,
+    }
+}
+
+/// A TWHC curve on the pressures it was read at (the measurement's, or for a test of the
+/// next test's grid the longest replica run's own: `diagnose::lab`).
+pub fn own_twhc(pressure: &[f64], convergence: &[f64]) -> Sampled {
+    Sampled {
+        strain: pressure.to_vec(),
+        q: convergence.to_vec(),
+        lateral: None,
+        twhc: true,
     }
 }
 
@@ -77,6 +113,7 @@ pub fn resample(t: &CurveTest, model: &[CurvePoint]) -> Sampled {
             .lateral
             .as_ref()
             .map(|_| t.strain.iter().map(|&x| interpolate(&e, &l, x)).collect()),
+        twhc: false,
     }
 }
 
@@ -110,6 +147,9 @@ pub fn defined(c: &Sampled) -> [bool; COUNT] {
 
 /// The features of a curve (smoothed first).
 pub fn extract(c: &Sampled) -> Values {
+    if c.twhc {
+        return extract_twhc(c, false);
+    }
     let mut out: Values = [None; COUNT];
     let n = c.strain.len();
     if n < 5 {
@@ -190,6 +230,9 @@ pub fn masked(c: &Sampled, mask: &[bool; COUNT]) -> Values {
 /// window's end: a model that has not yet peaked where the lab's curve has is a large
 /// residual, not a missing one.
 fn extract_unmasked(c: &Sampled) -> Values {
+    if c.twhc {
+        return extract_twhc(c, true);
+    }
     let mut v = extract(c);
     if v[4].is_none() && c.strain.len() >= 5 {
         let e = &c.strain;
@@ -211,6 +254,89 @@ fn extract_unmasked(c: &Sampled) -> Values {
         }
     }
     v
+}
+
+/// The convergence past failure is read this far above the failure pressure (a share of it):
+/// `dem-cli twhc` stops at 1.2 x the failure pressure, so the lab's curve reaches it.
+pub const POST_FAILURE_AT: f64 = 0.15;
+
+/// The features of a TWHC curve, smoothed like a compression curve: the elastic convergence
+/// (the slope of the line fitted over compare's window of the curve's largest pressure), the
+/// failure pressure (where the convergence leaves the line by the TWHC driver's factor) and
+/// the convergence beyond the line at [`POST_FAILURE_AT`] above it. A curve that does not
+/// fail in its window has no failure features, unless `unmasked` (a model read under a
+/// measurement that failed): then its largest pressure stands for the failure pressure, as
+/// in compare, a residual rather than a gap.
+pub fn extract_twhc(c: &Sampled, unmasked: bool) -> Values {
+    let mut out: Values = [None; COUNT];
+    let n = c.strain.len();
+    if n < 5 {
+        return out;
+    }
+    let p = &c.strain;
+    let v = smooth(&c.q);
+    let p_max = p.iter().cloned().fold(0.0, f64::max);
+    let Some(o) = onset(p, &v, p_max) else {
+        return out;
+    };
+    // m/Pa to mm/MPa.
+    out[COMPRESSION] = Some(o.slope * 1e9);
+    let pf = match o.failure {
+        Some(k) => p[k],
+        None if unmasked => p_max,
+        None => return out,
+    };
+    out[COMPRESSION + 1] = Some(pf / 1e6);
+    let at = (pf * (1.0 + POST_FAILURE_AT)).min(p_max);
+    let beyond = interpolate(p, &v, at) - (o.intercept + o.slope * at);
+    out[COMPRESSION + 2] = Some(beyond * 1e3);
+    out
+}
+
+/// Times the elastic window is narrowed at most for a curve that leaves its line inside it.
+const WINDOW_NARROWINGS: usize = 4;
+
+/// compare's onset of failure, with the elastic window narrowed below a curve that leaves its
+/// line inside it: one packing of a borehole four disks across can fail at a third of
+/// another's pressure, before the end of the window the measurement sets, and a line fitted
+/// across its failure is no elastic convergence. The window's top drops to 0.8 x the first
+/// point off the line by the driver's factor (either way: a hole that collapses can read
+/// less convergence), and the line is fitted again, while two points are left in it.
+fn onset(p: &[f64], v: &[f64], p_ref: f64) -> Option<CurveOnset> {
+    let lo = FIT_WINDOW.0 * p_ref;
+    let mut hi = FIT_WINDOW.1 * p_ref;
+    for _ in 0..=WINDOW_NARROWINGS {
+        let pts: Vec<(f64, f64)> = p
+            .iter()
+            .zip(v)
+            .filter(|(&x, _)| x >= lo && x <= hi)
+            .map(|(&x, &y)| (x, y))
+            .collect();
+        let (c, s) = fit_line(&pts).filter(|l| l.1 > 0.0 && l.1.is_finite())?;
+        let off = |x: f64, y: f64| {
+            let line = c + s * x;
+            line > 0.0 && (y > FAILURE_FACTOR * line || y < line / FAILURE_FACTOR)
+        };
+        // Off the line inside the window (past its first quarter: the bedding-in at the start
+        // scatters about a line through small values).
+        let inside = pts
+            .iter()
+            .find(|&&(x, y)| x > lo + 0.25 * (hi - lo) && off(x, y));
+        if let Some(&(x, _)) = inside {
+            hi = 0.8 * x;
+            continue;
+        }
+        let failure = p
+            .iter()
+            .zip(v)
+            .position(|(&x, &y)| x > hi && y > FAILURE_FACTOR * (c + s * x));
+        return Some(CurveOnset {
+            slope: s,
+            intercept: c,
+            failure,
+        });
+    }
+    None
 }
 
 /// The measurement noise of a curve, one standard deviation per point, of q (Pa) and of the
@@ -268,7 +394,79 @@ mod tests {
             strain,
             q,
             lateral: Some(lateral),
+            twhc: false,
         }
+    }
+
+    /// compare's TWHC closed form: a line of 0.03 mm/MPa, and past 6 MPa a convergence
+    /// growing as 2e-17 (p - 6 MPa)^2, sampled every 0.25 MPa to 10 MPa.
+    fn twhc_curve(fails: bool) -> Sampled {
+        let p: Vec<f64> = (0..=40).map(|i| i as f64 * 0.25e6).collect();
+        let c = p
+            .iter()
+            .map(|&x| {
+                0.03e-9 * x
+                    + if fails && x > 6e6 {
+                        2e-17 * (x - 6e6).powi(2)
+                    } else {
+                        0.0
+                    }
+            })
+            .collect::<Vec<_>>();
+        own_twhc(&p, &c)
+    }
+
+    #[test]
+    fn the_twhc_features_of_a_line_that_bends_are_its_closed_forms() {
+        let v = extract(&twhc_curve(true));
+        for (k, x) in v.iter().enumerate().take(COMPRESSION) {
+            assert!(x.is_none(), "compression slot {k}: {x:?}");
+        }
+        let f = |k: usize| v[COMPRESSION + k].unwrap();
+        // The fitting window (0.5 to 3 MPa) lies on the line, which smoothing keeps.
+        assert!((f(0) - 0.03).abs() < 1e-9, "elastic {:?}", f(0));
+        // Smoothed, the bend adds 2e-17 (2 d^2) (d = 0.25 MPa, five points) to
+        // 2e-17 (p - 6e6)^2; it first exceeds 0.25 of the line's 0.03e-9 p at 7.75 MPa.
+        assert!((f(1) - 7.75).abs() < 1e-9, "failure {:?}", f(1));
+        // Read at 1.15 x 7.75 = 8.9125 MPa, between the points at 8.75 and 9 MPa:
+        // 2e-17 ((p - 6e6)^2 + 2 d^2) there, 0.1538 and 0.1825 mm, interpolated: 0.1724 mm.
+        assert!((f(2) - 0.1724).abs() < 2e-4, "post-failure {:?}", f(2));
+    }
+
+    #[test]
+    fn a_twhc_curve_that_fails_inside_the_elastic_window_keeps_its_line() {
+        // The same line, bending at 1.5 MPa as 1e-15 (p - 1.5e6)^2, on a window (0.5 to 3 MPa)
+        // set by a largest pressure of 10 MPa: the window narrows below the bend.
+        let p: Vec<f64> = (0..=40).map(|i| i as f64 * 0.25e6).collect();
+        let c: Vec<f64> = p
+            .iter()
+            .map(|&x| {
+                0.03e-9 * x
+                    + if x > 1.5e6 {
+                        1e-15 * (x - 1.5e6).powi(2)
+                    } else {
+                        0.0
+                    }
+            })
+            .collect();
+        let v = extract(&own_twhc(&p, &c));
+        assert!((v[COMPRESSION].unwrap() - 0.03).abs() < 1e-9, "{v:?}");
+        let pf = v[COMPRESSION + 1].unwrap();
+        assert!((1.25..=1.75).contains(&pf), "failure {pf}");
+    }
+
+    #[test]
+    fn a_twhc_curve_that_does_not_fail_has_only_its_elastic_convergence_unless_read_under_a_mask() {
+        let c = twhc_curve(false);
+        let v = extract(&c);
+        assert!((v[COMPRESSION].unwrap() - 0.03).abs() < 1e-9);
+        assert!(v[COMPRESSION + 1].is_none() && v[COMPRESSION + 2].is_none());
+        // Under a measurement that failed, the largest pressure stands for the failure
+        // pressure (compare's rule) and nothing lies beyond the line.
+        let m = masked(&c, &[true; COUNT]);
+        assert_eq!(m[COMPRESSION + 1], Some(10.0));
+        assert!(m[COMPRESSION + 2].unwrap().abs() < 1e-9);
+        assert!(m[..COMPRESSION].iter().all(|x| x.is_none()));
     }
 
     #[test]

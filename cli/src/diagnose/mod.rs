@@ -1,8 +1,10 @@
 //! The statistics of `dem-cli diagnose`: which registered effect the model lacks, judged
 //! against the campaign's own noise with the base knobs projected out (docs/diagnosis.md).
 //!
-//! The pipeline, one module a stage: [`features`] reads each curve's modulus, Poisson's
-//! ratio, crack-damage stress, dilatancy, peak, drop and residual; [`noise`] estimates their
+//! The pipeline, one module a stage: [`lab`] runs the campaign's compression and TWHC tests
+//! on the replicas; [`features`] reads each curve's modulus, Poisson's ratio, crack-damage
+//! stress, dilatancy, peak, drop and residual (a TWHC curve's elastic convergence, failure
+//! pressure and convergence past failure); [`noise`] estimates their
 //! covariance (packing scatter from the paired replicas with a shipped prior, measurement
 //! noise from the curves' roughness); [`signatures`] holds the linear model around the
 //! calibrated baseline (knob Jacobian, each effect's signature) in whitened form, knobs
@@ -14,6 +16,7 @@
 pub mod curve;
 pub mod decision;
 pub mod features;
+pub mod lab;
 pub mod next_test;
 pub mod noise;
 pub mod report;

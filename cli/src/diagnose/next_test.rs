@@ -25,6 +25,9 @@ pub enum TestKind {
     Uniaxial,
     /// Compression under a confining stress.
     Triaxial,
+    /// A thick-walled hollow cylinder under a rising external pressure (the model's default
+    /// pressure rate; strain rates do not apply).
+    Twhc,
 }
 
 impl TestKind {
@@ -33,6 +36,7 @@ impl TestKind {
         match self {
             TestKind::Uniaxial => "uniaxial",
             TestKind::Triaxial => "triaxial",
+            TestKind::Twhc => "twhc",
         }
     }
 }
@@ -56,6 +60,7 @@ impl GridTest {
         let base = match self.kind {
             TestKind::Uniaxial => "uniaxial".to_string(),
             TestKind::Triaxial => format!("triaxial-{}MPa", self.confining / 1e6),
+            TestKind::Twhc => return "twhc".to_string(),
         };
         if self.rate_factor == 1.0 {
             base
@@ -70,6 +75,10 @@ impl GridTest {
             TestKind::Uniaxial => "a uniaxial test".to_string(),
             TestKind::Triaxial => {
                 format!("a triaxial test at {} MPa confining", self.confining / 1e6)
+            }
+            TestKind::Twhc => {
+                return "a TWHC test (borehole convergence under a rising external pressure)"
+                    .to_string()
             }
         };
         if self.rate_factor == 1.0 {
@@ -95,21 +104,30 @@ pub struct Grid {
 }
 
 /// The grid's tests that the campaign does not already have (`existing`: kind, confining Pa,
-/// rate 1/s), at `lab_rate` 1/s times each factor, in the grid's order.
+/// rate 1/s), at `lab_rate` 1/s times each factor, in the grid's order; a TWHC test once
+/// (confining 0, strain rate 0: it is loaded by its pressure rate).
 pub fn tests(g: &Grid, existing: &[(TestKind, f64, f64)], lab_rate: f64) -> Vec<GridTest> {
     let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-30);
     let mut out = Vec::new();
     for &kind in &g.kinds {
         let confining: &[f64] = match kind {
-            TestKind::Uniaxial => &[0.0],
+            TestKind::Uniaxial | TestKind::Twhc => &[0.0],
             TestKind::Triaxial => &g.confining,
         };
+        let factors: &[f64] = match kind {
+            TestKind::Twhc => &[1.0],
+            _ => &g.rate_factors,
+        };
         for &c in confining {
-            for &f in &g.rate_factors {
+            for &f in factors {
                 let t = GridTest {
                     kind,
                     confining: c,
-                    strain_rate: lab_rate * f,
+                    strain_rate: if kind == TestKind::Twhc {
+                        0.0
+                    } else {
+                        lab_rate * f
+                    },
                     rate_factor: f,
                 };
                 let known = existing
@@ -457,6 +475,18 @@ mod tests {
                 "triaxial-8MPa-rate2"
             ]
         );
+        // A TWHC test is one test (its pressure rate is the model's), and none once the
+        // campaign has one.
+        let g = Grid {
+            kinds: vec![TestKind::Twhc, TestKind::Uniaxial],
+            ..g
+        };
+        let t = tests(&g, &have, 0.5);
+        assert_eq!(t[0].name(), "twhc");
+        assert_eq!((t[0].confining, t[0].strain_rate), (0.0, 0.0));
+        assert_eq!(t.len(), 3);
+        let t = tests(&g, &[(TestKind::Twhc, 0.0, 0.0)], 0.5);
+        assert!(t.iter().all(|x| x.kind != TestKind::Twhc));
     }
 
     #[test]

@@ -9,7 +9,6 @@
 //! prior would: the sample counts K - 1, the prior `PRIOR_WEIGHT`.
 
 use super::features::{self, Sampled, COUNT};
-use crate::compare::campaign::CurveTest;
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
@@ -18,11 +17,17 @@ use serde::Serialize;
 /// `max(|value|, PRIOR_SCALE)`: the prior of the packing scatter, measured on a tuning
 /// campaign that no accuracy figure is scored on (none-s901: sandstone-10 shifted, Rmin
 /// 2.0 mm, 16 replicas, `--noise-prior none`; docs/diagnosis-experiments.md) and scaled by
-/// sqrt(300 / disks) to other sizes.
-pub const PRIOR_REL_SD: [f64; COUNT] = [0.046, 0.057, 0.105, 0.30, 0.115, 0.145, 0.8, 0.19];
+/// sqrt(300 / disks) to other sizes. The TWHC features' (the last three) were measured on
+/// eight annuli of sandstone-10 at Rmin 1.4 mm, about 185 disks each (seeds 1 to 8,
+/// `dem-cli twhc --rmin 1.4`: relative standard deviations 0.116, 0.50 and 1.30), scaled to
+/// 300 disks: a borehole four disks across fails where its weakest bond sits, so the failure
+/// features scatter far more than a compression curve's.
+pub const PRIOR_REL_SD: [f64; COUNT] = [
+    0.046, 0.057, 0.105, 0.30, 0.115, 0.145, 0.8, 0.19, 0.091, 0.39, 1.02,
+];
 /// The smallest magnitude each feature's prior scatter is taken relative to (the feature's
 /// unit): the dilatancy rate and the drop can sit near zero, and scatter there is absolute.
-pub const PRIOR_SCALE: [f64; COUNT] = [0.2, 0.1, 0.5, 1.0, 0.5, 0.5, 0.12, 0.5];
+pub const PRIOR_SCALE: [f64; COUNT] = [0.2, 0.1, 0.5, 1.0, 0.5, 0.5, 0.12, 0.5, 0.01, 1.0, 0.5];
 /// The disk count the prior was measured at.
 pub const PRIOR_DISKS: f64 = 300.0;
 /// The prior's weight, in degrees of freedom, against the replicas' K - 1.
@@ -52,7 +57,7 @@ pub fn packing(
     models: &[Vec<DVector<f64>>],
     values: &DVector<f64>,
     slots: &[Slot],
-    disks: usize,
+    disks: &[usize],
     prior: bool,
 ) -> (DMatrix<f64>, Source) {
     let m = slots.len();
@@ -89,12 +94,12 @@ pub fn packing(
 }
 
 /// The prior's covariance (diagonal) at these values.
-pub fn prior_diagonal(values: &DVector<f64>, slots: &[Slot], disks: usize) -> DMatrix<f64> {
-    let size = (PRIOR_DISKS / disks.max(1) as f64).sqrt();
+pub fn prior_diagonal(values: &DVector<f64>, slots: &[Slot], disks: &[usize]) -> DMatrix<f64> {
+    let size = |i: usize| (PRIOR_DISKS / disks.get(i).copied().unwrap_or(1).max(1) as f64).sqrt();
     DMatrix::from_diagonal(&DVector::from_iterator(
         slots.len(),
-        slots.iter().enumerate().map(|(r, &(_, f))| {
-            let sd = PRIOR_REL_SD[f] * values[r].abs().max(PRIOR_SCALE[f]) * size;
+        slots.iter().enumerate().map(|(r, &(i, f))| {
+            let sd = PRIOR_REL_SD[f] * values[r].abs().max(PRIOR_SCALE[f]) * size(i);
             sd * sd
         }),
     ))
@@ -104,7 +109,7 @@ pub fn prior_diagonal(values: &DVector<f64>, slots: &[Slot], disks: usize) -> DM
 /// (its roughness) added to the model's curve of that test, `MEASUREMENT_DRAWS` times, and
 /// the features read again. Tests are measured apart, so the blocks between tests are zero.
 pub fn measurement(
-    tests: &[CurveTest],
+    tests: &[Sampled],
     model: &[Sampled],
     masks: &[[bool; COUNT]],
     slots: &[Slot],
@@ -118,7 +123,7 @@ pub fn measurement(
         if rows.is_empty() {
             continue;
         }
-        let (sq, sl) = features::roughness(&features::measured(t));
+        let (sq, sl) = features::roughness(t);
         let base = &model[i];
         let mut draws: Vec<DVector<f64>> = Vec::with_capacity(MEASUREMENT_DRAWS);
         for _ in 0..MEASUREMENT_DRAWS {
@@ -190,13 +195,13 @@ mod tests {
             })
             .collect();
         let values = DVector::from_vec(vec![1.0, 1.0]);
-        let (c, src) = packing(&models, &values, &[(0, 0), (0, 1)], 300, false);
+        let (c, src) = packing(&models, &values, &[(0, 0), (0, 1)], &[300], false);
         assert_eq!(src, Source::Replicas);
         assert!((c[(0, 0)] - 1.0).abs() < 0.15, "{c}");
         assert!((c[(1, 1)] - 9.0).abs() < 1.3, "{c}");
         // One replica: the prior alone.
         let one: Vec<Vec<DVector<f64>>> = vec![vec![DVector::from_vec(vec![1.0, 1.0])]];
-        let (p, src) = packing(&one, &values, &[(0, 0), (0, 4)], 1200, true);
+        let (p, src) = packing(&one, &values, &[(0, 0), (0, 4)], &[1200], true);
         assert_eq!(src, Source::Prior);
         let want = PRIOR_REL_SD[0] * PRIOR_SCALE[0].max(1.0) * 0.5;
         assert!((p[(0, 0)].sqrt() - want).abs() < 1e-12);

@@ -281,6 +281,8 @@ pub struct NextTest {
     pub grid: Vec<TestOption>,
     /// Model runs made for the grid.
     pub model_runs: usize,
+    /// Grid tests left out because a model run of theirs failed, each with why.
+    pub failed: Vec<String>,
 }
 
 /// One test of the grid and how well it would separate the candidates.
@@ -288,15 +290,16 @@ pub struct NextTest {
 pub struct TestOption {
     /// Its name in a campaign.
     pub test: String,
-    /// `uniaxial` or `triaxial`.
+    /// `uniaxial`, `triaxial` or `twhc`.
     pub kind: &'static str,
-    /// Confining stress, MPa.
+    /// Confining stress, MPa (0 for uniaxial and TWHC tests).
     pub confining_mpa: f64,
-    /// The model's axial strain rate for it, 1/s.
-    pub strain_rate_per_s: f64,
+    /// The model's axial strain rate for it, 1/s (null for a TWHC test).
+    pub strain_rate_per_s: Option<f64>,
     /// The rate as a multiple of the lab's.
     pub rate_factor: f64,
-    /// The rate of the confining pressure (TWHC tests), MPa/s; null here.
+    /// The rate of the external pressure of a TWHC test in the model, MPa/s (null for the
+    /// compression tests).
     pub pressure_rate_mpa_per_s: Option<f64>,
     /// How well the campaign with it added separates the candidates.
     #[serde(flatten)]
