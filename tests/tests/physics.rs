@@ -1,5 +1,6 @@
 //! Physics of the kernel against closed forms (validation.md, section 1) and conservation laws.
 
+use dem_core::law::effects::rolling::RollingResistance;
 use dem_core::measure;
 use dem_core::prelude::*;
 use dem_tests::*;
@@ -87,10 +88,22 @@ fn spring_dashpot_restitution_matches_closed_form() {
     );
 }
 
-/// Total energy at step n: elastic at x_n (bond forces are brought up to x_n during step n)
-/// plus kinetic energy at the mid-step average of v(n - 1/2) and v(n + 1/2).
+/// The largest relative change of the total energy of the undamped bonded cluster over
+/// `steps` steps (see [`energy_drift_of`]).
 fn energy_drift<R: Real>(steps: usize) -> f64 {
-    let mut w = bonded_cluster::<R>(6, 6, 1e-3, 2e-5, 0.01, 3);
+    let w = bonded_cluster::<R>(6, 6, 1e-3, 2e-5, 0.01, 3);
+    energy_drift_of(w, steps, |w| measure::energy(w).contacts)
+}
+
+/// The largest relative change of `w`'s total energy over `steps` steps, sampled every 100
+/// steps. Total energy at step n: `elastic`, the elastic energy at x_n, read after step n
+/// (which brings the bond forces up to x_n and moves the disks on to x_(n+1)), plus kinetic
+/// energy at the mid-step average of v(n - 1/2) and v(n + 1/2).
+fn energy_drift_of<R: Real, L: ContactLaw<R>>(
+    mut w: TestWorld<R, L>,
+    steps: usize,
+    mut elastic: impl FnMut(&TestWorld<R, L>) -> f64,
+) -> f64 {
     let mut e0 = None;
     let mut worst = 0.0f64;
     for s in 0..steps {
@@ -103,7 +116,7 @@ fn energy_drift<R: Real>(steps: usize) -> f64 {
         if s % 100 != 0 {
             continue;
         }
-        let elastic = measure::energy(&w).contacts;
+        let elastic = elastic(&w);
         let kinetic: f64 = w
             .disks()
             .iter()
@@ -458,4 +471,116 @@ fn regression_non_finite_positions_do_not_panic_the_neighbour_search() {
                 .expect("a step with non-finite positions is not a capacity error");
         }
     }
+}
+
+/// A bonded ring of 8 disks with rolling resistance on (`mu_r` 1), spun alternately at
+/// `+-SPIN`, so that every pair of neighbours rolls on each other and the rolling springs take
+/// a large part of the vibration. Rolling needs a normal force, so neighbours overlap: the
+/// ring is made with overlaps `OVERLAP`, bonded stress-free, and settled with local damping
+/// (the contacts push the ring wider until the bonds hold it). The ring's symmetry keeps the
+/// motion a pure rolling one: no shear at the contacts, no turning of the lines between
+/// centres, under which an incremental bond holding a preload would err at first order in
+/// dt. The contacts are frictionless (no slip to dissipate); the bonds (`pb_rmul` 0.3) are
+/// three times stiffer than the contacts in the normal direction, so the overlaps never open
+/// (an opened contact forgets its moment), and about as stiff as the rolling springs in
+/// rotation; the spin keeps every moment below its limit `R_bar Fn` (a slipping spring
+/// dissipates). Returns the drift, the rolling springs' mean share of the stored energy over
+/// the samples, and the largest moment over its limit. `without_rolling_energy` leaves the
+/// effect's energy out of the total, to show that the bound needs it.
+fn rolling_energy_drift(steps: usize, without_rolling_energy: bool) -> (f64, f64, f64) {
+    const N: usize = 8;
+    const RADIUS: f64 = 1e-3;
+    const OVERLAP: f64 = 2e-5;
+    // About 60 % of the moment's limit at the peaks.
+    const SPIN: f64 = 3000.0;
+    let contact = LinearContact {
+        emod: 1e8,
+        kratio: 2.5,
+        fric: 0.0,
+    };
+    let cement = ParallelBond {
+        pb_rmul: 0.3,
+        ..bond::<f64>(1e9, 1e12, 1e12, 30.0)
+    };
+    let law = BondedParticleLaw::new(contact, cement, RollingResistance { mu_r: 1.0 });
+    let mut cfg = WorldConfig::new(1e-8, 0.2 * RADIUS);
+    cfg.damping = 0.7;
+    let mut w = TestWorld::new(cfg, law, N, 4 * N).unwrap();
+    let centres = (2.0 * RADIUS - OVERLAP) / (2.0 * (std::f64::consts::PI / N as f64).sin());
+    for i in 0..N {
+        let a = 2.0 * std::f64::consts::PI * i as f64 / N as f64;
+        let d = Disk::new(point::<f64>(centres * a.cos(), centres * a.sin()), RADIUS, RHO);
+        w.add_disk(d).unwrap();
+    }
+    assert_eq!(w.install_bonds(0.0, 7).unwrap(), N, "one bond per neighbour pair");
+    w.config.dt = w.critical_dt().unwrap().unwrap() * 0.1;
+    for _ in 0..20_000 {
+        w.step().unwrap();
+    }
+    w.config.damping = 0.0;
+    for (i, d) in w.disks_mut().iter_mut().enumerate() {
+        d.vel = point::<f64>(0.0, 0.0);
+        d.spin = if i % 2 == 0 { SPIN } else { -SPIN };
+    }
+    // The same contacts and bonds without the effect: the rolling springs' share is what the
+    // law reports beyond it, whatever the hook computes.
+    let plain = BondedParticleLaw::new(contact, cement, ());
+    let (kn, _) = contact.stiffness(RADIUS, RADIUS);
+    let (mut shares, mut slip) = (Vec::new(), 0.0f64);
+    let drift = energy_drift_of(w, steps, |w| {
+        // The linear contact's energy is read from the gap, and the disks are at x_(n+1): the
+        // gap at x_n is that of the positions one step back, x - v dt.
+        let dt = w.config.dt;
+        let back = |d: &Disk<f64>| {
+            let (x, y) = d.position_f64();
+            (x - d.vel.x() * dt, y - d.vel.y() * dt)
+        };
+        let (mut all, mut rolling) = (0.0, 0.0);
+        for c in w.contacts() {
+            let (a, b) = (&w.disks()[c.i as usize], &w.disks()[c.j as usize]);
+            let mut k = w.contact_kinematics(c).unwrap();
+            let ((xa, ya), (xb, yb)) = (back(a), back(b));
+            k.gap = (xb - xa).hypot(yb - ya) - a.radius - b.radius;
+            assert!(k.gap < 0.0, "a contact opened: the moment it forgets is lost energy");
+            let h = BondedHistory {
+                fs: c.hist.fs,
+                bond: c.hist.bond,
+                effect: (),
+            };
+            let (e, e_plain) = (w.law.energy(&k, &c.hist), plain.energy(&k, &h));
+            all += if without_rolling_energy { e_plain } else { e };
+            rolling += e - e_plain;
+            let limit = k.ri * k.rj / (k.ri + k.rj) * kn * -k.gap;
+            slip = slip.max(c.hist.effect.m.abs() / limit);
+        }
+        shares.push(rolling / all);
+        all
+    });
+    let share = shares.iter().sum::<f64>() / shares.len() as f64;
+    (drift, share, slip)
+}
+
+/// Rolling resistance's moment spring is part of the energy balance: the law's energy sums
+/// the effect's (`Effect::energy`), and with it the total is conserved to the baseline's
+/// bound while the springs hold a tenth of the stored energy or more.
+#[test]
+fn undamped_bonded_assembly_with_rolling_resistance_conserves_energy() {
+    let (drift, share, slip) = rolling_energy_drift(100_000, false);
+    eprintln!(
+        "rolling ring, 100000 steps: drift {drift:.3e}, rolling share {share:.3} on average, moment <= {slip:.3} of its limit"
+    );
+    // The same bound as the baseline's f64 test above.
+    assert!(drift < 1e-3, "relative energy drift {drift}");
+    // And the run is the one described: the springs hold a real share, and stay elastic.
+    assert!(share >= 0.10, "the rolling springs hold only {share} of the stored energy");
+    assert!(slip < 1.0, "a rolling moment reached its limit ({slip}): slip dissipates");
+}
+
+/// The test above has teeth: the same ring with the rolling springs' energy left out of the
+/// total (what the law summed before `Effect::energy`) misses the baseline's bound.
+#[test]
+fn leaving_the_rolling_springs_energy_out_breaks_the_bound() {
+    let (drift, _, _) = rolling_energy_drift(100_000, true);
+    eprintln!("rolling ring without the springs' energy: drift {drift:.3e}");
+    assert!(drift > 1e-3, "relative energy drift {drift}");
 }

@@ -200,7 +200,8 @@ impl<R: Real, E: Effect<R>> ContactLaw<R> for BondedParticleLaw<R, E> {
         } else {
             R::ZERO
         };
-        contact + self.bond.energy(&self.bond.section(k.ri, k.rj), &h.bond)
+        let bond = self.bond.energy(&self.bond.section(k.ri, k.rj), &h.bond);
+        contact + bond + self.effect.energy(k, ks, &h.effect)
     }
 
     fn bond_status(h: &Self::History) -> BondStatus {

@@ -140,6 +140,16 @@ pub trait Effect<R: Real>: Copy + Send + Sync + core::fmt::Debug {
     /// contact's shear stiffness, N/m.
     #[inline(always)]
     fn stiffness(&self, _k: &Kinematics<R>, _ks: R, _p: &mut PairStiffness<R>) {}
+
+    /// Elastic energy held by the effect's own springs at this pair, J per metre of
+    /// thickness (for example the rolling moment's spring); `ks` is the contact's shear
+    /// stiffness, N/m. The law adds it to the contact's and the bond's, so the energy balance
+    /// sees every spring that pushes back. Measurements call it, never the step; an effect
+    /// whose extra force stores no energy (one that only changes strengths) keeps the zero.
+    #[inline(always)]
+    fn energy(&self, _k: &Kinematics<R>, _ks: R, _state: &Self::State) -> R {
+        R::ZERO
+    }
 }
 
 /// No extra physics: the baseline law.

@@ -381,6 +381,11 @@ macro_rules! registry {
             fn stiffness(&self, k: &Kinematics<R>, ks: R, p: &mut PairStiffness<R>) {
                 $(self.$name.stiffness(k, ks, p);)+
             }
+
+            #[inline(always)]
+            fn energy(&self, k: &Kinematics<R>, ks: R, state: &Self::State) -> R {
+                R::ZERO $(+ self.$name.energy(k, ks, &state.$name))+
+            }
         }
     };
 }

@@ -76,6 +76,17 @@ impl<R: Real> Effect<R> for RollingResistance<R> {
             p.rotational_j += ks * rb * rb;
         }
     }
+
+    /// The moment spring's stored energy `M^2 / (2 kr)`, `kr = ks R_bar^2`: only the elastic
+    /// part of the moment is held (what slipped at the limit was dissipated), and a parted
+    /// contact holds none because `separated` zeroed its moment.
+    fn energy(&self, k: &Kinematics<R>, ks: R, st: &RollingState<R>) -> R {
+        if st.m == R::ZERO {
+            return R::ZERO;
+        }
+        let rb = r_bar(k);
+        R::HALF * st.m * st.m / (ks * rb * rb)
+    }
 }
 
 impl<R: Real> Registered<R> for RollingResistance<R> {
