@@ -917,9 +917,10 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
             let (d, w) = (&self.disks[wc.i as usize], &self.walls[wc.wall as usize]);
             if let Some(k) = wall_kinematics(d, w) {
                 if k.gap < R::ZERO {
+                    let s = self.law.wall_stiffness(&w.params, &k);
                     let l = &mut self.loads[wc.i as usize];
-                    l.force += V2::<R>::new(w.params.kn + w.params.ks, R::ZERO);
-                    l.torque += w.params.ks * d.radius * d.radius;
+                    l.force += V2::<R>::new(s.translational, R::ZERO);
+                    l.torque += s.rotational_i;
                 }
             }
         }

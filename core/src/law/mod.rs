@@ -149,6 +149,18 @@ pub trait ContactLaw<R: Real>: Copy + Send + Sync {
     /// Stiffnesses of the pair (for the critical time step).
     fn stiffness(&self, k: &Kinematics<R>, h: &Self::History) -> PairStiffness<R>;
 
+    /// Stiffnesses of a disk touching a wall (for the critical time step; the wall's side,
+    /// `rotational_j`, is unused). The default is the wall's own springs, `kn + ks` and
+    /// `ks r^2`, which is what [`ContactLaw::wall`]'s default and every law here use; a law
+    /// whose wall contact adds a spring says so here, so the time step sees it.
+    fn wall_stiffness(&self, w: &WallContactParams<R>, k: &Kinematics<R>) -> PairStiffness<R> {
+        PairStiffness {
+            translational: w.kn + w.ks,
+            rotational_i: w.ks * k.ri * k.ri,
+            rotational_j: R::ZERO,
+        }
+    }
+
     /// Elastic energy stored in the pair, J.
     fn energy(&self, k: &Kinematics<R>, h: &Self::History) -> R;
 
