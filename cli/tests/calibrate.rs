@@ -377,6 +377,67 @@ fn with_replicas_calibrate_scores_the_mean_curve_that_compare_scores() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
+/// Regression guard for the CSV writers (issue 27): a test named with a comma and a quote,
+/// `s1, "dry"`, went through calibrate, whose `after/` curve then had an unquoted name that
+/// compare refused ("found record with 12 fields"). Now every CSV is written by the `csv`
+/// crate: the name is quoted, and the written `after/` file reads back in compare, under the
+/// same name.
+#[test]
+fn a_test_named_with_a_comma_and_a_quote_goes_through_calibrate_and_back_into_compare() {
+    const NAME: &str = "s1, \"dry\"";
+    let d = scratch("quoted-name");
+    let made = campaign(&d, &[], &["1"]);
+    // The campaign again with the awkward test name, written by the csv crate (quoted).
+    let mut rdr = csv::Reader::from_path(&made).unwrap();
+    let mut w = csv::Writer::from_path(d.join("quoted.csv")).unwrap();
+    w.write_record(rdr.headers().unwrap()).unwrap();
+    for r in rdr.records() {
+        let r = r.unwrap();
+        w.write_record(std::iter::once(NAME).chain(r.iter().skip(1)))
+            .unwrap();
+    }
+    w.flush().unwrap();
+    let camp = d.join("quoted.csv");
+    let out = d.join("fit");
+    let j = json(&ok(
+        bin()
+            .args(calibrate_args(&camp, &out, "pb_ten", "3", "1"))
+            .output()
+            .unwrap(),
+        "calibrate",
+    ));
+    assert_eq!(j["evaluations"], 3, "{j}");
+    let after: Vec<PathBuf> = std::fs::read_dir(out.join("after"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .collect();
+    assert_eq!(after.len(), 1, "one fitted curve per test: {after:?}");
+    let text = std::fs::read_to_string(&after[0]).unwrap();
+    assert!(
+        text.lines().nth(1).unwrap().starts_with("\"s1, \"\"dry\"\"\","),
+        "the name is quoted, its quotes doubled: {text:.300}"
+    );
+    let cmp = ok(
+        bin()
+            .args(["compare", "--strain-rate", RATE, "--threads", "1", "--json"])
+            .arg("--measured")
+            .arg(&after[0])
+            .arg("--model")
+            .arg(out.join("model.toml"))
+            .arg("--specimen")
+            .arg(specimen())
+            .arg("--out")
+            .arg(d.join("back"))
+            .output()
+            .unwrap(),
+        "compare on the after/ curve",
+    );
+    let r: serde_json::Value = serde_json::from_slice(&cmp.stdout).unwrap();
+    assert_eq!(r["tests"].as_array().unwrap().len(), 1, "{r}");
+    assert_eq!(r["tests"][0]["test"], NAME);
+}
+
 fn refused(args: &[&str], cwd: &Path, mentions: &[&str]) {
     let out = bin().args(args).current_dir(cwd).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

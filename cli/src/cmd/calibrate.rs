@@ -22,7 +22,6 @@ use crate::output::{atomic, csv};
 use crate::specimen::Specimen;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Default evaluation budget: enough for COBYLA to settle five knobs (its first simplex takes
@@ -483,22 +482,16 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
 
 /// The evaluation journal: one row per call of the objective.
 fn write_journal(dir: &Path, job: &Job, u0: &[f64], calls: &[Evaluation]) -> Result<()> {
-    let mut s = String::from("evaluation,error,best_error");
-    for k in &job.knobs {
-        let _ = write!(s, ",{}", k.column());
-    }
-    s.push('\n');
+    let head = ["evaluation", "error", "best_error"].map(String::from);
+    let mut t = csv::Table::new(head.into_iter().chain(job.knobs.iter().map(|k| k.column())));
     let mut best = f64::INFINITY;
     for (i, e) in calls.iter().enumerate() {
         best = best.min(e.error);
         let m = model_for(job, u0, &e.u)?;
-        let _ = write!(s, "{},{},{}", i + 1, e.error, best);
-        for k in &job.knobs {
-            let _ = write!(s, ",{}", k.get(&m));
-        }
-        s.push('\n');
+        let first = [(i + 1).to_string(), e.error.to_string(), best.to_string()];
+        t.row(first.into_iter().chain(job.knobs.iter().map(|k| k.get(&m).to_string())));
     }
-    atomic::write(&dir.join("evaluations.csv"), s.as_bytes())
+    atomic::write(&dir.join("evaluations.csv"), t.into_string().as_bytes())
 }
 
 fn write_json(dir: &Path, v: &serde_json::Value) -> Result<String> {

@@ -22,7 +22,6 @@ use crate::specimen::Specimen;
 use dem_core::Real;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Most values in one sweep.
@@ -500,28 +499,33 @@ fn write_outputs(
             "base_model": job.base,
         }),
     };
-    let mut table = format!(
-        "{label},peak_deviatoric_mpa,axial_strain_at_peak,youngs_modulus_mpa,poisson_ratio,residual_deviatoric_mpa,stop_reason\n"
-    );
+    let mut table = csv::Table::new([
+        label.as_str(),
+        "peak_deviatoric_mpa",
+        "axial_strain_at_peak",
+        "youngs_modulus_mpa",
+        "poisson_ratio",
+        "residual_deviatoric_mpa",
+        "stop_reason",
+    ]);
     for r in &report.rows {
-        let _ = writeln!(
-            table,
-            "{},{},{},{},{},{},{}",
-            r.value,
+        table.row([
+            r.value.to_string(),
             cell(r.peak_deviatoric_mpa),
             cell(r.axial_strain_at_peak),
             cell(r.youngs_modulus_mpa),
             cell(r.poisson_ratio),
             cell(r.residual_deviatoric_mpa),
-            r.stop_reason
-        );
+            r.stop_reason.clone(),
+        ]);
     }
-    let mut text = String::from(csv::TRIAXIAL_HEADER);
-    text.push('\n');
+    let table = table.into_string();
+    let mut curves_csv = csv::Table::with_header(csv::TRIAXIAL_HEADER);
     for &(v, c) in curves {
-        let one = csv::triaxial_curve(&format!("{label}={v}"), kind, job.confining_mpa, c);
-        text.push_str(one.split_once('\n').map_or("", |x| x.1));
+        let test = format!("{label}={v}");
+        csv::triaxial_rows(&mut curves_csv, &test, kind, job.confining_mpa, c);
     }
+    let text = curves_csv.into_string();
     let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Other(e.to_string()))?;
     let overlay = overlay_svg(&report, curves, kind);
     let trend = trend_svg(&report, kind);

@@ -4,10 +4,62 @@
 //! Columns: `test,kind,confining_mpa,axial_strain,lateral_strain,volumetric_strain,sigma1_mpa,
 //! sigma3_mpa,deviatoric_mpa,broken_tension,broken_shear`; compression and contraction
 //! positive, strains as fractions. Numbers use shortest round-trip formatting.
+//!
+//! Every CSV file dem writes goes through [`Table`], the `csv` crate's writer: a field holding
+//! a comma, a quote, a line break or `#` (the campaign reader's comment character) is quoted,
+//! so a test named `s1, "dry"` reads back as one field; every other field is written as it
+//! is, so the files of ordinary names keep their bytes (tests/golden guards them).
 
 use crate::lab::triaxial::CurvePoint;
 use crate::lab::twhc::{Break, TwhcPoint};
-use std::fmt::Write as _;
+
+/// A CSV table built in memory through the `csv` crate (quoting only the fields that need
+/// it, records ended by `\n`), its header first.
+pub struct Table(csv::Writer<Vec<u8>>);
+
+impl Table {
+    /// A table with this header row.
+    pub fn new<I, T>(header: I) -> Self
+    where
+        I: IntoIterator<Item = T>,
+        T: AsRef<[u8]>,
+    {
+        let w = csv::WriterBuilder::new()
+            .comment(Some(b'#'))
+            .from_writer(Vec::new());
+        let mut t = Table(w);
+        t.row(header);
+        t
+    }
+
+    /// A table whose header is the comma-separated `header` (one of the constants here).
+    pub fn with_header(header: &str) -> Self {
+        Self::new(header.split(','))
+    }
+
+    /// Appends one record. Writing to memory cannot fail; the writer refuses only a record
+    /// whose field count differs from the header's, which each writer here fixes by
+    /// construction, so that is a bug and panics with the record's length.
+    pub fn row<I, T>(&mut self, fields: I)
+    where
+        I: IntoIterator<Item = T>,
+        T: AsRef<[u8]>,
+    {
+        if let Err(e) = self.0.write_record(fields) {
+            panic!("a CSV record does not fit its table: {e}");
+        }
+    }
+
+    /// The table's text.
+    pub fn into_string(self) -> String {
+        let bytes = match self.0.into_inner() {
+            Ok(b) => b,
+            Err(e) => panic!("flushing a CSV table to memory failed: {}", e.error()),
+        };
+        // Every field was a `&str` or a number's Display, so the bytes are UTF-8.
+        String::from_utf8(bytes).unwrap_or_else(|e| panic!("a CSV table is not UTF-8: {e}"))
+    }
+}
 
 /// Header of a compression curve.
 pub const TRIAXIAL_HEADER: &str =
@@ -15,24 +67,36 @@ pub const TRIAXIAL_HEADER: &str =
 
 /// The CSV text of a compression curve.
 pub fn triaxial_curve(test: &str, kind: &str, confining_mpa: f64, curve: &[CurvePoint]) -> String {
-    let mut s = String::with_capacity(120 * (curve.len() + 1));
-    s.push_str(TRIAXIAL_HEADER);
-    s.push('\n');
+    let mut t = Table::with_header(TRIAXIAL_HEADER);
+    triaxial_rows(&mut t, test, kind, confining_mpa, curve);
+    t.into_string()
+}
+
+/// Appends a compression curve's rows to a table of [`TRIAXIAL_HEADER`] (`sweep`'s
+/// `curves.csv` holds several curves under one header).
+pub fn triaxial_rows(
+    t: &mut Table,
+    test: &str,
+    kind: &str,
+    confining_mpa: f64,
+    curve: &[CurvePoint],
+) {
+    let confining = confining_mpa.to_string();
     for p in curve {
-        let _ = writeln!(
-            s,
-            "{test},{kind},{confining_mpa},{},{},{},{},{},{},{},{}",
-            p.axial_strain,
-            p.lateral_strain,
-            p.volumetric_strain,
-            p.sigma1 / 1e6,
-            p.sigma3 / 1e6,
-            p.q() / 1e6,
-            p.broken_tension,
-            p.broken_shear
-        );
+        t.row([
+            test,
+            kind,
+            &confining,
+            &p.axial_strain.to_string(),
+            &p.lateral_strain.to_string(),
+            &p.volumetric_strain.to_string(),
+            &(p.sigma1 / 1e6).to_string(),
+            &(p.sigma3 / 1e6).to_string(),
+            &(p.q() / 1e6).to_string(),
+            &p.broken_tension.to_string(),
+            &p.broken_shear.to_string(),
+        ]);
     }
-    s
 }
 
 /// Header of a TWHC curve (convergence: reduction of the borehole's diameter, mm; the
@@ -41,36 +105,34 @@ pub const TWHC_HEADER: &str = "test,kind,pressure_mpa,convergence_mm,convergence
 
 /// The CSV text of a TWHC curve (`kind` = `twhc`).
 pub fn twhc_curve(test: &str, curve: &[TwhcPoint]) -> String {
-    let mut s = String::with_capacity(140 * (curve.len() + 1));
-    s.push_str(TWHC_HEADER);
-    s.push('\n');
+    let mut t = Table::with_header(TWHC_HEADER);
     for p in curve {
         let d = p.directions;
-        let _ = writeln!(
-            s,
-            "{test},twhc,{},{},{},{},{},{},{},{},{}",
-            p.pressure / 1e6,
-            p.convergence * 1e3,
-            d[0] * 1e3,
-            d[1] * 1e3,
-            d[2] * 1e3,
-            d[3] * 1e3,
-            p.broken_tension,
-            p.broken_shear,
-            p.time
-        );
+        t.row([
+            test,
+            "twhc",
+            &(p.pressure / 1e6).to_string(),
+            &(p.convergence * 1e3).to_string(),
+            &(d[0] * 1e3).to_string(),
+            &(d[1] * 1e3).to_string(),
+            &(d[2] * 1e3).to_string(),
+            &(d[3] * 1e3).to_string(),
+            &p.broken_tension.to_string(),
+            &p.broken_shear.to_string(),
+            &p.time.to_string(),
+        ]);
     }
-    s
+    t.into_string()
 }
 
 /// The CSV text of a mean TWHC curve (replicas averaged: pressure and mean convergence only,
 /// SI in), a campaign `compare` reads like a full one.
 pub fn twhc_mean_curve(test: &str, pressure: &[f64], convergence: &[f64]) -> String {
-    let mut s = String::from("test,kind,pressure_mpa,convergence_mm\n");
+    let mut t = Table::with_header("test,kind,pressure_mpa,convergence_mm");
     for (p, c) in pressure.iter().zip(convergence) {
-        let _ = writeln!(s, "{test},twhc,{},{}", p / 1e6, c * 1e3);
+        t.row([test, "twhc", &(p / 1e6).to_string(), &(c * 1e3).to_string()]);
     }
-    s
+    t.into_string()
 }
 
 /// Header of the bond-break record (position relative to the hole's initial centre).
@@ -78,21 +140,18 @@ pub const BREAKS_HEADER: &str = "time_s,pressure_mpa,kind,x_mm,y_mm,radius_mm,an
 
 /// The CSV text of the bond-break record, in the order the breaks were seen.
 pub fn broken_bonds(breaks: &[Break]) -> String {
-    let mut s = String::with_capacity(80 * (breaks.len() + 1));
-    s.push_str(BREAKS_HEADER);
-    s.push('\n');
+    let mut t = Table::with_header(BREAKS_HEADER);
     for b in breaks {
         let kind = if b.kind == 2 { "tension" } else { "shear" };
-        let _ = writeln!(
-            s,
-            "{},{},{kind},{},{},{},{}",
-            b.time,
-            b.pressure / 1e6,
-            b.x * 1e3,
-            b.y * 1e3,
-            b.radius() * 1e3,
-            b.angle().to_degrees()
-        );
+        t.row([
+            &b.time.to_string(),
+            &(b.pressure / 1e6).to_string(),
+            kind,
+            &(b.x * 1e3).to_string(),
+            &(b.y * 1e3).to_string(),
+            &(b.radius() * 1e3).to_string(),
+            &b.angle().to_degrees().to_string(),
+        ]);
     }
-    s
+    t.into_string()
 }
