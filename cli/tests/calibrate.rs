@@ -415,7 +415,10 @@ fn a_test_named_with_a_comma_and_a_quote_goes_through_calibrate_and_back_into_co
     assert_eq!(after.len(), 1, "one fitted curve per test: {after:?}");
     let text = std::fs::read_to_string(&after[0]).unwrap();
     assert!(
-        text.lines().nth(1).unwrap().starts_with("\"s1, \"\"dry\"\"\","),
+        text.lines()
+            .nth(1)
+            .unwrap()
+            .starts_with("\"s1, \"\"dry\"\"\","),
         "the name is quoted, its quotes doubled: {text:.300}"
     );
     let cmp = ok(

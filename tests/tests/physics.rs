@@ -509,10 +509,18 @@ fn rolling_energy_drift(steps: usize, without_rolling_energy: bool) -> (f64, f64
     let centres = (2.0 * RADIUS - OVERLAP) / (2.0 * (std::f64::consts::PI / N as f64).sin());
     for i in 0..N {
         let a = 2.0 * std::f64::consts::PI * i as f64 / N as f64;
-        let d = Disk::new(point::<f64>(centres * a.cos(), centres * a.sin()), RADIUS, RHO);
+        let d = Disk::new(
+            point::<f64>(centres * a.cos(), centres * a.sin()),
+            RADIUS,
+            RHO,
+        );
         w.add_disk(d).unwrap();
     }
-    assert_eq!(w.install_bonds(0.0, 7).unwrap(), N, "one bond per neighbour pair");
+    assert_eq!(
+        w.install_bonds(0.0, 7).unwrap(),
+        N,
+        "one bond per neighbour pair"
+    );
     w.config.dt = w.critical_dt().unwrap().unwrap() * 0.1;
     for _ in 0..20_000 {
         w.step().unwrap();
@@ -541,7 +549,10 @@ fn rolling_energy_drift(steps: usize, without_rolling_energy: bool) -> (f64, f64
             let mut k = w.contact_kinematics(c).unwrap();
             let ((xa, ya), (xb, yb)) = (back(a), back(b));
             k.gap = (xb - xa).hypot(yb - ya) - a.radius - b.radius;
-            assert!(k.gap < 0.0, "a contact opened: the moment it forgets is lost energy");
+            assert!(
+                k.gap < 0.0,
+                "a contact opened: the moment it forgets is lost energy"
+            );
             let h = BondedHistory {
                 fs: c.hist.fs,
                 bond: c.hist.bond,
@@ -572,8 +583,14 @@ fn undamped_bonded_assembly_with_rolling_resistance_conserves_energy() {
     // The same bound as the baseline's f64 test above.
     assert!(drift < 1e-3, "relative energy drift {drift}");
     // And the run is the one described: the springs hold a real share, and stay elastic.
-    assert!(share >= 0.10, "the rolling springs hold only {share} of the stored energy");
-    assert!(slip < 1.0, "a rolling moment reached its limit ({slip}): slip dissipates");
+    assert!(
+        share >= 0.10,
+        "the rolling springs hold only {share} of the stored energy"
+    );
+    assert!(
+        slip < 1.0,
+        "a rolling moment reached its limit ({slip}): slip dissipates"
+    );
 }
 
 /// The test above has teeth: the same ring with the rolling springs' energy left out of the

@@ -489,7 +489,11 @@ fn write_journal(dir: &Path, job: &Job, u0: &[f64], calls: &[Evaluation]) -> Res
         best = best.min(e.error);
         let m = model_for(job, u0, &e.u)?;
         let first = [(i + 1).to_string(), e.error.to_string(), best.to_string()];
-        t.row(first.into_iter().chain(job.knobs.iter().map(|k| k.get(&m).to_string())));
+        t.row(
+            first
+                .into_iter()
+                .chain(job.knobs.iter().map(|k| k.get(&m).to_string())),
+        );
     }
     atomic::write(&dir.join("evaluations.csv"), t.into_string().as_bytes())
 }
