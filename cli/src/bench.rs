@@ -332,11 +332,6 @@ pub fn build_world_in<R: Real>(
     Ok(w)
 }
 
-/// The area between the peers' walls at time `t`, m^2 (unit thickness).
-pub fn current_area(t: f64) -> f64 {
-    BenchBox::PEER.area(t)
-}
-
 /// LAMMPS's `v_syy`: yy of the disk-disk contact virial plus the kinetic term over the current
 /// area between the walls of `bx`, MPa, compression positive.
 pub fn axial_stress_mpa<R: Real>(w: &World<R, HookeContact<R>, Heap>, bx: BenchBox) -> f64 {

@@ -480,12 +480,6 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
         &self.contacts
     }
 
-    /// Disk-disk contacts, for changing histories (bond installation by the caller).
-    #[inline]
-    pub fn contacts_mut(&mut self) -> &mut [Contact<R, L::History>] {
-        &mut self.contacts
-    }
-
     /// What each disk-disk contact did at the last step, in the order of [`World::contacts`].
     #[inline]
     pub fn interactions(&self) -> &[Interaction<R>] {
@@ -514,12 +508,6 @@ impl<R: Real, L: ContactLaw<R>, S: Storage> World<R, L, S> {
     #[inline]
     pub fn time(&self) -> f64 {
         self.time
-    }
-
-    /// Restores counters (for resuming from a checkpoint).
-    pub fn set_clock(&mut self, steps: u64, time: f64) {
-        self.steps = steps;
-        self.time = time;
     }
 
     /// Everything that decides this world's future (see [`WorldState`]).

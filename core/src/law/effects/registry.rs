@@ -171,11 +171,6 @@ impl EffectValues {
             .filter(|(_, &v)| v != 0.0)
             .map(|(d, &v)| (d.name, v))
     }
-
-    /// True when no effect is on (the baseline law).
-    pub fn is_baseline(&self) -> bool {
-        self.active().next().is_none()
-    }
 }
 
 /// Serialised as a map of the effects that are on, `name -> value` (`{}` for the baseline),
