@@ -55,20 +55,6 @@ pub fn bonded_cluster<R: Real>(
     seed: u64,
 ) -> TestWorld<R, BondedParticleLaw<R>> {
     let law = BondedParticleLaw::new(linear::<R>(1e8, 0.0), bond::<R>(1e8, 1e12, 1e12, 30.0), ());
-    bonded_cluster_with(law, nx, ny, r, gap, v, seed)
-}
-
-/// [`bonded_cluster`] with the law given; a negative `gap` overlaps the neighbours, so their
-/// linear contacts (and an effect acting on touching disks) act from the start.
-pub fn bonded_cluster_with<R: Real, E: Effect<R>>(
-    law: BondedParticleLaw<R, E>,
-    nx: usize,
-    ny: usize,
-    r: f64,
-    gap: f64,
-    v: f64,
-    seed: u64,
-) -> TestWorld<R, BondedParticleLaw<R, E>> {
     let mut cfg = WorldConfig::new(R::of(1e-8), R::of(0.2 * r));
     cfg.damping = R::ZERO;
     let mut w = TestWorld::new(cfg, law, nx * ny, 4 * nx * ny).unwrap();
@@ -84,7 +70,7 @@ pub fn bonded_cluster_with<R: Real, E: Effect<R>>(
             w.add_disk(d).unwrap();
         }
     }
-    let made = w.install_bonds(R::of(1.5 * gap.abs()), 7).unwrap();
+    let made = w.install_bonds(R::of(1.5 * gap), 7).unwrap();
     assert!(
         made >= 2 * nx * ny - nx - ny,
         "a hex cluster has about 3 bonds per disk, made {made}"
