@@ -83,6 +83,7 @@ fn end_to_end(c: &mut Criterion, model: &Model) {
         seed: 1,
         snapshots: 0,
         cycles: Default::default(),
+        loading: Default::default(),
     };
     g.bench_function(format!("{}_disks_f64_1_thread", spec.disks.len()), |b| {
         b.iter(|| triaxial::run::<f64>(&spec, model, &test, |_, _, _| {}).expect("run"))

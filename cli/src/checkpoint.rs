@@ -33,8 +33,10 @@ const MAGIC: &[u8; 8] = b"dem-ckpt";
 /// keeps replica specimens and each run's residuals; 4: diagnose's `--stop-after`, and
 /// calibrate's replica specimens; 5: the unload-reload cycles of triaxial and uniaxial; 6:
 /// diagnose's per-replica features; 7: diagnose's next-test grid, and `--stop-at-peak` in the
-/// compression tests' controls and calibrate's job).
-pub const FORMAT: u32 = 7;
+/// compression tests' controls and calibrate's job; 8: the compression tests' adaptive loading,
+/// its speed factor and signals in the driver's state and the curve's point spacing as platen
+/// travel).
+pub const FORMAT: u32 = 8;
 /// Default interval between checkpoints, steps: about a minute and a half of the full default
 /// specimen on 2 cores, and a negligible cost (one file of a few MB) at that interval.
 pub const DEFAULT_EVERY: u64 = 50_000;

@@ -51,6 +51,7 @@ fn config(confining_mpa: f64, threads: usize, strain_rate: f64) -> TriaxialConfi
         seed: 1,
         snapshots: 0,
         cycles: Default::default(),
+        loading: Default::default(),
     }
 }
 

@@ -240,6 +240,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             seed: a.run.seed,
             snapshots: 0,
             cycles: Default::default(),
+            loading: Default::default(),
         },
         controls: Controls {
             dt_safety: a.control.dt_safety,

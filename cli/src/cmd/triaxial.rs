@@ -9,8 +9,8 @@ use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
-    cycles, summarise, Controls, Cycles, DriverState, Event, Test, TriaxialConfig, TriaxialResult,
-    MAX_CYCLES,
+    cycles, summarise, Controls, Cycles, DriverState, Event, Loading, Test, TriaxialConfig,
+    TriaxialResult, DEFAULT_LOADING, MAX_CYCLES,
 };
 use crate::model::Model;
 use crate::output::{atomic, csv};
@@ -33,9 +33,16 @@ pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
 #[derive(clap::Args, Debug, Clone)]
 #[command(allow_negative_numbers = true)]
 pub struct TestArgs {
-    /// Axial strain rate, 1/s (each platen moves at rate x height / 2).
-    #[arg(long, value_name = "1/S", default_value_t = DEFAULT_STRAIN_RATE)]
-    pub strain_rate: f64,
+    /// Axial strain rate, 1/s (each platen moves at rate x height / 2) [default: 0.125]. A
+    /// rate given here is kept fixed throughout, whatever --loading's default.
+    #[arg(long, value_name = "1/S")]
+    pub strain_rate: Option<f64>,
+    /// How the platens are driven: `fixed` (the strain rate throughout) or `adaptive` (up to 8x
+    /// the quasi-static 0.125 /s while the specimen is near equilibrium and no bond has broken,
+    /// back to it once bonds begin to break; docs/triaxial.md, "Adaptive loading") [default:
+    /// fixed].
+    #[arg(long, value_name = "MODE")]
+    pub loading: Option<Loading>,
     /// Stop at this axial strain (fraction) even before the residual stage.
     #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
     pub max_strain: f64,
@@ -78,6 +85,30 @@ pub struct TestArgs {
 }
 
 impl TestArgs {
+    /// The strain rate and the loading: a rate given is a fixed rate; otherwise the default
+    /// rate with `--loading` (or its default). An adaptive loading asked for beside a rate, or
+    /// beside `--cycle` (an unloading modulus needs the slow rate throughout), is refused.
+    pub fn loading(&self) -> Result<(f64, Loading)> {
+        let rate = self.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE);
+        if !(rate.is_finite() && rate > 0.0 && rate <= 1000.0) {
+            return Err(CliError::bad("--strain-rate (1/s)", rate, "(0, 1000]"));
+        }
+        match (self.strain_rate, self.loading) {
+            (Some(_), Some(Loading::Adaptive)) => Err(CliError::bad(
+                "--loading",
+                "adaptive",
+                "fixed, or no --strain-rate (a rate given is a fixed rate; the adaptive loading chooses its own)",
+            )),
+            (_, Some(Loading::Adaptive)) if !self.cycle.is_empty() => Err(CliError::bad(
+                "--loading",
+                "adaptive",
+                "fixed with --cycle (an unloading modulus needs the quasi-static rate throughout)",
+            )),
+            (Some(_), _) => Ok((rate, Loading::Fixed)),
+            (None, l) => Ok((rate, l.unwrap_or(DEFAULT_LOADING))),
+        }
+    }
+
     /// The validated unload-reload cycles.
     pub fn cycles(&self) -> Result<Cycles> {
         let mut c = Cycles {
@@ -154,8 +185,12 @@ pub struct Summary {
     pub poisson_ratio: f64,
     /// Residual deviatoric stress, MPa.
     pub residual_deviatoric_mpa: f64,
-    /// Axial strain rate, 1/s.
+    /// Axial strain rate, 1/s (the quasi-static one, for an adaptive loading).
     pub strain_rate_per_s: f64,
+    /// `adaptive` for an adaptive loading; absent at a fixed rate (whose summaries keep the
+    /// bytes they had before there was a choice).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loading: Option<&'static str>,
     /// The unload-reload cycles (`--cycle`), in order; absent without them.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub cycles: Vec<CycleRecord>,
@@ -302,13 +337,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
     if !(confining.is_finite() && (0.0..=1000.0).contains(&confining)) {
         return Err(CliError::bad("--confining (MPa)", confining, "[0, 1000]"));
     }
-    if !(a.strain_rate.is_finite() && a.strain_rate > 0.0 && a.strain_rate <= 1000.0) {
-        return Err(CliError::bad(
-            "--strain-rate (1/s)",
-            a.strain_rate,
-            "(0, 1000]",
-        ));
-    }
+    let (strain_rate, loading) = a.loading()?;
     if !(a.max_strain > 0.0 && a.max_strain <= 0.5) {
         return Err(CliError::bad("--max-strain", a.max_strain, "(0, 0.5]"));
     }
@@ -339,13 +368,14 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         label,
         cfg: TriaxialConfig {
             confining: confining * 1e6,
-            strain_rate: a.strain_rate,
+            strain_rate,
             max_strain: a.max_strain,
             output_every: a.output_every,
             threads: a.run.threads,
             seed: a.run.seed,
             snapshots: a.snapshots,
             cycles,
+            loading,
         },
         controls: Controls {
             dt_safety: a.control.dt_safety,
@@ -509,6 +539,8 @@ fn summary(
         poisson_ratio: s.poisson_ratio,
         residual_deviatoric_mpa: s.residual_q / 1e6,
         strain_rate_per_s: job.cfg.strain_rate,
+        loading: (job.cfg.loading == Loading::Adaptive && job.cfg.cycles.count == 0)
+            .then_some(Loading::Adaptive.name()),
         cycles: cycles(&result.curve)
             .iter()
             .map(|c| CycleRecord {

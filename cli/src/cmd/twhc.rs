@@ -345,6 +345,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
                 seed: a.run.seed,
                 snapshots: 0,
                 cycles: Default::default(),
+                loading: Default::default(),
             },
             Controls {
                 dt_safety: a.control.dt_safety,

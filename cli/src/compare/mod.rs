@@ -289,6 +289,7 @@ pub fn run_test_controlled(
         seed: s.seed,
         snapshots: 0,
         cycles: Default::default(),
+        loading: Default::default(),
     };
     let quiet = |_: f64, _: f64, _: f64| {};
     match s.precision {

@@ -10,6 +10,11 @@
 //! for 0.1 % of axial strain) when the deviatoric stress has fallen below 30 % of the peak, or when the axial strain reaches
 //! twice the strain at peak plus 0.5 % (the post-peak curve has been followed as far again as
 //! the pre-peak one).
+//!
+//! Loading ([`Loading`]): at the fixed rate, or adaptive, where the platens run up to
+//! [`ADAPTIVE_CAP`] times the quasi-static rate while the assembly is near equilibrium (PFC's
+//! mechanical ratio) and no bond has broken, and come back to the quasi-static rate at the
+//! onset of bond breakage (docs/triaxial.md, "Adaptive loading").
 
 //!
 //! The run is a state machine ([`Test`]): one [`Test::tick`] is one time step plus its
@@ -47,7 +52,71 @@ pub struct TriaxialConfig {
     /// Unload-reload cycles (none by default).
     #[serde(default)]
     pub cycles: Cycles,
+    /// How the platen speed is chosen: `strain_rate` throughout, or adaptive on top of it.
+    #[serde(default)]
+    pub loading: Loading,
 }
+
+/// How the platens are driven.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum,
+)]
+pub enum Loading {
+    /// The strain rate throughout (after the start ramp).
+    #[default]
+    Fixed,
+    /// Up to `ADAPTIVE_CAP` x the strain rate while the assembly is near equilibrium and no
+    /// bond has broken; back to the strain rate itself once bonds begin to break.
+    Adaptive,
+}
+
+impl Loading {
+    /// The name `summary.json` records.
+    pub fn name(self) -> &'static str {
+        match self {
+            Loading::Fixed => "fixed",
+            Loading::Adaptive => "adaptive",
+        }
+    }
+}
+
+/// The loading of a run given no rate (`--loading`'s default). Fixed until the checks of
+/// docs/triaxial.md ("Adaptive loading") make the case for adaptive.
+pub const DEFAULT_LOADING: Loading = Loading::Fixed;
+
+/// Most the adaptive loading speeds the platens up, as a multiple of the quasi-static rate.
+/// Why 8: at the default 0.125 /s it is 1 /s, the strain rate at which `rate_strength` begins
+/// to strengthen bonds, so the fast stage never reaches the rates that effect reads; and the
+/// platens then move at 2 % of `c x strain at peak`, still well below the speeds where the
+/// elastic response lags (docs/triaxial.md: 0.5 /s moved E by 1 %). A larger cap would gain
+/// little: the fast stage is at most the elastic part of the curve.
+pub const ADAPTIVE_CAP: f64 = 8.0;
+/// Steps between two readings of the adaptive loading's signals (mechanical ratio, bonds
+/// broken): a few per wave transit of the specimen, rare enough that the O(contacts) reading
+/// costs about 1 % of the steps it governs.
+pub const ADAPT_EVERY: u64 = 64;
+/// Mechanical ratio (mean unbalanced force over mean contact force) above which the adaptive
+/// loading stops speeding up: the platens may go faster only while the assembly is near
+/// equilibrium. Steady elastic loading of a coarse specimen reads about 1e-5 at 0.125 /s and
+/// 0.8e-4 at 1 /s (the main job's specimen 0.5e-4 to 1.3e-4); changing the speed reads more,
+/// since every grain must be accelerated with the velocity field (about 2e-4 while the factor
+/// runs from 1 to 8 in `ADAPT_CHANGE` of the start ramp); a burst of bond breaks reads 4e-4 to
+/// 5e-3. Above the limit the factor holds, so the speed-up itself cannot drive the assembly
+/// from equilibrium.
+pub const RATIO_LIMIT: f64 = 5e-4;
+/// Mechanical ratio, as a multiple of [`RATIO_LIMIT`], that sends the adaptive loading back to
+/// the quasi-static rate: a dynamic event (a burst of breaks, a collapse) under way.
+pub const RATIO_BURST: f64 = 4.0;
+/// Bonds broken since the start of loading, as a fraction of the bonds installed, that mark
+/// the onset of cracking (at least one bond): from then on the adaptive loading is back at the
+/// quasi-static rate for the rest of the run. The weakest bonds break well before the peak (at
+/// about 60 % of it in the coarse specimens, with ten times as many broken by 85 %), so the
+/// first breaks are the warning that cracking is coming.
+pub const BREAK_ONSET: f64 = 1e-4;
+/// The adaptive factor's fastest change, as a fraction of the start ramp's duration for the
+/// whole span 1 to [`ADAPTIVE_CAP`]: the speed changes over several wave transits of the
+/// specimen (the start ramp is about 24), so the change sends no stress wave worth the name.
+pub const ADAPT_CHANGE: f64 = 0.25;
 
 /// Most unload-reload cycles one test takes.
 pub const MAX_CYCLES: usize = 8;
@@ -560,7 +629,6 @@ pub struct DriverState {
     next_snap: f64,
     peak_q: f64,
     peak_strain: f64,
-    since: u64,
     meter: Meter,
     /// Energy held at the start, J.
     energy0: f64,
@@ -574,6 +642,21 @@ pub struct DriverState {
     /// The platens' direction factor: 1 loading, -1 unloading, in between while reversing.
     #[serde(default = "one")]
     direction: f64,
+    /// The adaptive loading's speed factor on the quasi-static rate, in [1, ADAPTIVE_CAP]
+    /// (1 throughout at fixed loading).
+    factor: f64,
+    /// The factor the adaptive loading is moving towards.
+    factor_target: f64,
+    /// Platen travel since the last curve point, in steps at the quasi-static rate: a point is
+    /// recorded every `steps_per_point` of them, so points stay `output_every` of axial strain
+    /// apart whatever the speed (at fixed loading it is the step count).
+    advance: f64,
+    /// Bonds broken when loading began (consolidation may break a few).
+    broken_at_start: usize,
+    /// Whether bonds have begun to break in loading: the adaptive loading stays quasi-static.
+    cracking: bool,
+    /// The last mechanical ratio read (0 before the first reading).
+    ratio: f64,
 }
 
 fn one() -> f64 {
@@ -605,6 +688,14 @@ pub struct Test<R: Real, E: Effect<R> = ()> {
     snap_every: f64,
     unconfined: bool,
     particles: usize,
+    /// Adaptive loading on (asked for, and no cycles: an unloading modulus needs the slow rate).
+    adaptive: bool,
+    /// The adaptive factor's largest change per step.
+    factor_step: f64,
+    /// Bonds broken in loading that mark the onset of cracking.
+    onset_bonds: usize,
+    /// Per-disk force sums of the mechanical ratio's reading (scratch, not state).
+    unbalanced: Vec<[f64; 2]>,
     st: DriverState,
 }
 
@@ -647,13 +738,18 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             next_snap: 0.0,
             peak_q: f64::MIN,
             peak_strain: 0.0,
-            since: 0,
             meter: Meter::default(),
             energy0,
             work: 0.0,
             checked_step: 0,
             cycles_begun: 0,
             direction: 1.0,
+            factor: 1.0,
+            factor_target: 1.0,
+            advance: 0.0,
+            broken_at_start: 0,
+            cracking: false,
+            ratio: 0.0,
         };
         Ok(Self::assemble(w, spec, model, cfg, controls, st))
     }
@@ -699,7 +795,12 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             kn: model.wall_params::<R>(0.0).kn.f64(),
             vmax: (10.0 * platen_v).max(0.05),
         };
+        let ramp_steps = (2.0 * RAMP_STRAIN / (cfg.strain_rate * dt)).max(1.0);
         Test {
+            adaptive: cfg.loading == Loading::Adaptive && cfg.cycles.count == 0,
+            factor_step: (ADAPTIVE_CAP - 1.0) / (ADAPT_CHANGE * ramp_steps),
+            onset_bonds: ((BREAK_ONSET * st.bonds as f64).ceil() as usize).max(1),
+            unbalanced: Vec::new(),
             cfg: *cfg,
             controls,
             width,
@@ -707,7 +808,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             frame,
             platen_v,
             dt,
-            ramp_steps: (2.0 * RAMP_STRAIN / (cfg.strain_rate * dt)).max(1.0),
+            ramp_steps,
             reversal_steps: (2.0 * REVERSAL_STRAIN / (cfg.strain_rate * dt)).max(1.0),
             steps_per_point: ((cfg.output_every / (cfg.strain_rate * dt)).ceil() as u64).max(1),
             snap_every: if cfg.snapshots > 0 {
@@ -831,11 +932,17 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         self.st.meter = Meter::default();
         let (s1, s3, wdt, hgt) = stresses(w);
         self.st.meter.add(s1, s3, (h0 - hgt) / h0, wdt);
+        let t = measure::bonds(w);
+        self.st.broken_at_start = t.tension + t.shear;
         self.st.phase = Phase::Loading;
     }
 
     fn load(&mut self, events: &mut impl FnMut(Event)) -> Result<()> {
-        if self.st.since == 0 {
+        let spp = self.steps_per_point as f64;
+        if self.st.curve.is_empty() || self.st.advance >= spp {
+            // The remainder carries over, so adaptive points stay `output_every` apart on
+            // average and fixed ones (whole steps) land on every `steps_per_point`-th step.
+            self.st.advance = (self.st.advance - spp).max(0.0);
             if let Some(stop) = self.record(events)? {
                 self.st.phase = Phase::Done(stop);
                 if self.cfg.snapshots > 0 {
@@ -860,7 +967,10 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             self.st.direction =
                 (self.st.direction + (target - self.st.direction).clamp(-d, d)).clamp(-1.0, 1.0);
         }
-        let ramp = ramp * self.st.direction;
+        if self.adaptive {
+            self.adapt(ramp);
+        }
+        let ramp = ramp * self.st.direction * self.st.factor;
         let w = &mut self.w;
         w.walls_mut()[BOTTOM].vel = inward::<R>(BOTTOM, self.platen_v * ramp);
         w.walls_mut()[TOP].vel = inward::<R>(TOP, self.platen_v * ramp);
@@ -881,8 +991,85 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         let (s1, s3, wdt, hgt) = stresses(&self.w);
         let h0 = self.st.h0;
         self.st.meter.add(s1, s3, (h0 - hgt) / h0, wdt);
-        self.st.since = (self.st.since + 1) % self.steps_per_point;
+        self.st.advance += self.st.factor;
         Ok(())
+    }
+
+    /// The adaptive loading's control, before a step: every [`ADAPT_EVERY`] steps it reads the
+    /// signals and sets the target factor: 1 once cracking has begun or during a dynamic burst
+    /// (mechanical ratio above [`RATIO_BURST`] x [`RATIO_LIMIT`]); the present factor while the
+    /// ratio is above [`RATIO_LIMIT`]; [`ADAPTIVE_CAP`] otherwise. Every step the factor moves
+    /// towards it by at most `factor_step`. It stays 1 during the start ramp.
+    fn adapt(&mut self, ramp: f64) {
+        let since_start = self.w.steps() - self.st.consolidation_steps;
+        if since_start.is_multiple_of(ADAPT_EVERY) {
+            let t = measure::bonds(&self.w);
+            let broken = t.tension + t.shear;
+            if broken >= self.st.broken_at_start + self.onset_bonds {
+                self.st.cracking = true;
+            }
+            self.st.ratio = self.mechanical_ratio();
+            let ratio = self.st.ratio;
+            self.st.factor_target = if self.st.cracking || ramp < 1.0 {
+                1.0
+            } else if ratio > RATIO_BURST * RATIO_LIMIT {
+                1.0
+            } else if ratio > RATIO_LIMIT {
+                // Hold: a change of speed is itself out of balance (every grain accelerates).
+                self.st.factor
+            } else {
+                ADAPTIVE_CAP
+            };
+        }
+        let d = self.st.factor_target - self.st.factor;
+        self.st.factor = (self.st.factor + d.clamp(-self.factor_step, self.factor_step))
+            .clamp(1.0, ADAPTIVE_CAP);
+    }
+
+    /// PFC's mechanical ratio: the mean unbalanced force on the disks over the mean contact
+    /// force (disk-disk and disk-wall), from the forces of the last step. 0 without contacts.
+    /// Summed serially in contact order, so it has the same bits on any thread count.
+    fn mechanical_ratio(&mut self) -> f64 {
+        let disks = self.w.disks();
+        self.unbalanced.clear();
+        self.unbalanced.extend(disks.iter().map(|d| {
+            [d.applied.x().f64(), d.applied.y().f64()]
+        }));
+        let (mut sum_f, mut nf) = (0.0, 0usize);
+        for (c, o) in self.w.contacts().iter().zip(self.w.interactions()) {
+            let (fx, fy) = (o.force.x().f64(), o.force.y().f64());
+            if fx == 0.0 && fy == 0.0 {
+                continue;
+            }
+            let (i, j) = (c.i as usize, c.j as usize);
+            self.unbalanced[i][0] += fx;
+            self.unbalanced[i][1] += fy;
+            self.unbalanced[j][0] -= fx;
+            self.unbalanced[j][1] -= fy;
+            sum_f += fx.hypot(fy);
+            nf += 1;
+        }
+        for wc in self.w.wall_contacts() {
+            let (fx, fy) = (wc.force.x().f64(), wc.force.y().f64());
+            if fx == 0.0 && fy == 0.0 {
+                continue;
+            }
+            self.unbalanced[wc.i as usize][0] += fx;
+            self.unbalanced[wc.i as usize][1] += fy;
+            sum_f += fx.hypot(fy);
+            nf += 1;
+        }
+        let (mut sum_u, mut nd) = (0.0, 0usize);
+        for (u, d) in self.unbalanced.iter().zip(disks) {
+            if d.inv_mass > R::ZERO {
+                sum_u += u[0].hypot(u[1]);
+                nd += 1;
+            }
+        }
+        if nf == 0 || nd == 0 || sum_f == 0.0 {
+            return 0.0;
+        }
+        (sum_u / nd as f64) / (sum_f / nf as f64)
     }
 
     fn take_snapshot(&mut self, strain: f64, events: &mut impl FnMut(Event)) {
