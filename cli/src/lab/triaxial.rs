@@ -58,9 +58,7 @@ pub struct TriaxialConfig {
 }
 
 /// How the platens are driven.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 pub enum Loading {
     /// The strain rate throughout (after the start ramp).
     #[default]
@@ -1010,12 +1008,13 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             }
             self.st.ratio = self.mechanical_ratio();
             let ratio = self.st.ratio;
-            self.st.factor_target = if self.st.cracking || ramp < 1.0 {
-                1.0
-            } else if ratio > RATIO_BURST * RATIO_LIMIT {
+            // Quasi-static once cracking has begun, during the start ramp, and in a dynamic
+            // burst; holding while out of balance (a change of speed is itself out of balance:
+            // every grain accelerates); otherwise towards the cap.
+            let slow = self.st.cracking || ramp < 1.0 || ratio > RATIO_BURST * RATIO_LIMIT;
+            self.st.factor_target = if slow {
                 1.0
             } else if ratio > RATIO_LIMIT {
-                // Hold: a change of speed is itself out of balance (every grain accelerates).
                 self.st.factor
             } else {
                 ADAPTIVE_CAP
@@ -1032,9 +1031,11 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
     fn mechanical_ratio(&mut self) -> f64 {
         let disks = self.w.disks();
         self.unbalanced.clear();
-        self.unbalanced.extend(disks.iter().map(|d| {
-            [d.applied.x().f64(), d.applied.y().f64()]
-        }));
+        self.unbalanced.extend(
+            disks
+                .iter()
+                .map(|d| [d.applied.x().f64(), d.applied.y().f64()]),
+        );
         let (mut sum_f, mut nf) = (0.0, 0usize);
         for (c, o) in self.w.contacts().iter().zip(self.w.interactions()) {
             let (fx, fy) = (o.force.x().f64(), o.force.y().f64());
