@@ -41,13 +41,16 @@ def t95(df):
 
 
 def cases(seeds):
+    # sandstone-10 first, then the effects on it, then the other presets: a campaign cut short
+    # has every kind of check for one preset.
     for preset in PRESETS:
         for c in CONFINING:
             for s in seeds:
                 yield (f"{preset}-{c}MPa", preset, c, None, s)
-    for e in EFFECTS:
-        for s in seeds:
-            yield (f"sandstone-10-2MPa-{e}", "sandstone-10", 2, e, s)
+        if preset == PRESETS[0]:
+            for e in EFFECTS:
+                for s in seeds:
+                    yield (f"sandstone-10-2MPa-{e}", "sandstone-10", 2, e, s)
 
 
 def run(args, name, preset, confining, effect, seed, loading):

@@ -13,7 +13,7 @@
 use crate::args::{create_dir, output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
 use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
-use crate::cmd::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
+use crate::cmd::triaxial::DEFAULT_MAX_STRAIN;
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig};
 use crate::model::Model;
@@ -39,9 +39,13 @@ pub struct SweepArgs {
     /// Confining stress, MPa (0: uniaxial).
     #[arg(long, value_name = "MPA", default_value_t = 0.0)]
     pub confining: f64,
-    /// Axial strain rate, 1/s.
-    #[arg(long, value_name = "1/S", default_value_t = DEFAULT_STRAIN_RATE)]
-    pub strain_rate: f64,
+    /// Axial strain rate, 1/s [default: 0.125]; a rate given is kept fixed.
+    #[arg(long, value_name = "1/S")]
+    pub strain_rate: Option<f64>,
+    /// How the platens are driven: `fixed` or `adaptive` (docs/triaxial.md, "Adaptive
+    /// loading") [default: fixed].
+    #[arg(long, value_name = "MODE")]
+    pub loading: Option<crate::lab::triaxial::Loading>,
     /// Stop at this axial strain even before the residual stage.
     #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
     pub max_strain: f64,
@@ -199,7 +203,9 @@ fn part(k: usize) -> String {
 
 /// Runs the sweep.
 pub fn run(a: &SweepArgs) -> Result<()> {
-    check_rates(a.strain_rate, a.output_every, a.max_strain)?;
+    let (strain_rate, loading) =
+        crate::cmd::triaxial::resolve_loading(a.strain_rate, a.loading, false)?;
+    check_rates(strain_rate, a.output_every, a.max_strain)?;
     if !(a.confining.is_finite() && (0.0..=1000.0).contains(&a.confining)) {
         return Err(CliError::bad("--confining (MPa)", a.confining, "[0, 1000]"));
     }
@@ -233,14 +239,14 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         base,
         cfg: TriaxialConfig {
             confining: a.confining * 1e6,
-            strain_rate: a.strain_rate,
+            strain_rate,
             max_strain: a.max_strain,
             output_every: a.output_every,
             threads: 1,
             seed: a.run.seed,
             snapshots: 0,
             cycles: Default::default(),
-            loading: Default::default(),
+            loading,
         },
         controls: Controls {
             dt_safety: a.control.dt_safety,
@@ -487,19 +493,22 @@ fn write_outputs(
         complete,
         status,
         rows,
-        settings: serde_json::json!({
-            "test": kind,
-            "strain_rate_per_s": job.cfg.strain_rate,
-            "max_strain": job.cfg.max_strain,
-            "output_every": job.cfg.output_every,
-            "dt_safety": job.controls.dt_safety,
-            "precision": job.precision,
-            "threads": job.threads,
-            "seed": job.cfg.seed,
-            "particles": spec.disks.len(),
-            "porosity": spec.porosity,
-            "base_model": job.base,
-        }),
+        settings: with_loading(
+            serde_json::json!({
+                "test": kind,
+                "strain_rate_per_s": job.cfg.strain_rate,
+                "max_strain": job.cfg.max_strain,
+                "output_every": job.cfg.output_every,
+                "dt_safety": job.controls.dt_safety,
+                "precision": job.precision,
+                "threads": job.threads,
+                "seed": job.cfg.seed,
+                "particles": spec.disks.len(),
+                "porosity": spec.porosity,
+                "base_model": job.base,
+            }),
+            job.cfg.loading,
+        ),
     };
     let mut table = format!(
         "{label},peak_deviatoric_mpa,axial_strain_at_peak,youngs_modulus_mpa,poisson_ratio,residual_deviatoric_mpa,stop_reason\n"
@@ -635,4 +644,16 @@ fn trend_svg(r: &SweepReport, kind: &str) -> String {
         series: &series,
         bands: &[],
     })
+}
+
+/// The settings block with `"loading": "adaptive"` for an adaptive sweep; a fixed-rate sweep's
+/// block keeps the bytes it had before there was a choice.
+fn with_loading(
+    mut v: serde_json::Value,
+    loading: crate::lab::triaxial::Loading,
+) -> serde_json::Value {
+    if loading == crate::lab::triaxial::Loading::Adaptive {
+        v["loading"] = loading.name().into();
+    }
+    v
 }

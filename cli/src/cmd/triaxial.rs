@@ -85,28 +85,9 @@ pub struct TestArgs {
 }
 
 impl TestArgs {
-    /// The strain rate and the loading: a rate given is a fixed rate; otherwise the default
-    /// rate with `--loading` (or its default). An adaptive loading asked for beside a rate, or
-    /// beside `--cycle` (an unloading modulus needs the slow rate throughout), is refused.
+    /// The strain rate and the loading ([`resolve_loading`]).
     pub fn loading(&self) -> Result<(f64, Loading)> {
-        let rate = self.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE);
-        if !(rate.is_finite() && rate > 0.0 && rate <= 1000.0) {
-            return Err(CliError::bad("--strain-rate (1/s)", rate, "(0, 1000]"));
-        }
-        match (self.strain_rate, self.loading) {
-            (Some(_), Some(Loading::Adaptive)) => Err(CliError::bad(
-                "--loading",
-                "adaptive",
-                "fixed, or no --strain-rate (a rate given is a fixed rate; the adaptive loading chooses its own)",
-            )),
-            (_, Some(Loading::Adaptive)) if !self.cycle.is_empty() => Err(CliError::bad(
-                "--loading",
-                "adaptive",
-                "fixed with --cycle (an unloading modulus needs the quasi-static rate throughout)",
-            )),
-            (Some(_), _) => Ok((rate, Loading::Fixed)),
-            (None, l) => Ok((rate, l.unwrap_or(DEFAULT_LOADING))),
-        }
+        resolve_loading(self.strain_rate, self.loading, !self.cycle.is_empty())
     }
 
     /// The validated unload-reload cycles.
@@ -153,6 +134,35 @@ impl TestArgs {
             last = at;
         }
         Ok(c)
+    }
+}
+
+/// The strain rate and the loading of a compression run from `--strain-rate` and `--loading`:
+/// a rate given is a fixed rate; otherwise the default rate with `--loading` (or its default).
+/// An adaptive loading asked for beside a rate, or beside cycles (an unloading modulus needs
+/// the slow rate throughout), is refused.
+pub fn resolve_loading(
+    strain_rate: Option<f64>,
+    loading: Option<Loading>,
+    cycles: bool,
+) -> Result<(f64, Loading)> {
+    let rate = strain_rate.unwrap_or(DEFAULT_STRAIN_RATE);
+    if !(rate.is_finite() && rate > 0.0 && rate <= 1000.0) {
+        return Err(CliError::bad("--strain-rate (1/s)", rate, "(0, 1000]"));
+    }
+    match (strain_rate, loading) {
+        (Some(_), Some(Loading::Adaptive)) => Err(CliError::bad(
+            "--loading",
+            "adaptive",
+            "fixed, or no --strain-rate (a rate given is a fixed rate; the adaptive loading chooses its own)",
+        )),
+        (_, Some(Loading::Adaptive)) if cycles => Err(CliError::bad(
+            "--loading",
+            "adaptive",
+            "fixed with --cycle (an unloading modulus needs the quasi-static rate throughout)",
+        )),
+        (Some(_), _) => Ok((rate, Loading::Fixed)),
+        (None, l) => Ok((rate, l.unwrap_or(DEFAULT_LOADING))),
     }
 }
 
