@@ -333,12 +333,38 @@ fn bad_input_is_refused_naming_the_field_and_the_accepted_range() {
     refused(
         &["--next-test-kinds", "shear"],
         &c,
-        &["--next-test-kinds", "shear", "uniaxial, triaxial"],
+        &["--next-test-kinds", "shear", "uniaxial, triaxial, twhc"],
     );
+    // A grid whose one test the model cannot run: the borehole of a TWHC test is under four
+    // disks across at Rmin 2.0 mm.
     refused(
         &["--next-test-kinds", "twhc"],
         &c,
-        &["--next-test-kinds", "twhc", "cannot be asked for yet"],
+        &[
+            "--next-test-kinds",
+            "twhc",
+            "a TWHC test the model can run",
+            "--rmin 1.41 or finer",
+        ],
+    );
+    // A TWHC curve of five points defines no elastic line and no failure.
+    let mut short = std::fs::read_to_string(&c).unwrap();
+    short = short
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| format!("{l},\n"))
+        .collect::<String>()
+        .replacen(",\n", ",pressure_mpa,convergence_mm\n", 1)
+        .replace(",\n", ",,\n");
+    for i in 0..5 {
+        short.push_str(&format!("h,twhc,0,,,,{},{}\n", i, 0.03 * i as f64));
+    }
+    let short_file = scratch("short").join("short.csv");
+    std::fs::write(&short_file, short).unwrap();
+    refused(
+        &[],
+        &short_file,
+        &["--measured (twhc test h)", "5 points", "12 or more points"],
     );
     refused(
         &["--next-test-confining", "0"],
@@ -552,4 +578,133 @@ fn each_test_is_run_at_its_own_strain_rate() {
     let other = error_of(&plain, "plain");
     assert!(other > 1e-4, "the 2 /s curve run at 0.5 /s scored {other}");
     let _ = std::fs::remove_dir_all(&d);
+}
+
+/// A diagnosis at Rmin 1.4 mm (the borehole four disks across) on 63.5 mm square specimens,
+/// one replica, two candidates and the smallest budget: cheap enough for a test.
+fn twhc_args(measured: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "diagnose",
+        "--strain-rate",
+        "0.5",
+        "--threads",
+        "2",
+        "--json",
+        "--rmin",
+        "1.4",
+        "--height",
+        "63.5",
+        "--replicas",
+        "1",
+        "--candidates",
+        "softening,rolling",
+        "--budget",
+        "7",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    a.extend(["--measured".into(), measured.display().to_string()]);
+    a.extend(["--out".into(), out.display().to_string()]);
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+/// The campaign made without an effect with a TWHC test beside its triaxial ones
+/// (fixtures/hidden-effect/twhc, Rmin 1.4 mm): diagnosed on its 1 MPa and TWHC tests, the TWHC
+/// test's features join the fit, the calibrated baseline (the model that made the campaign)
+/// reproduces its elastic convergence within the noise, and the decision is none; diagnosed
+/// on its triaxial tests with TWHC as the grid, a TWHC test is scored as the next test (at the
+/// model's pressure rate, no strain rate) and, joined to the campaign, narrows no gap.
+#[test]
+fn a_campaign_with_a_twhc_test_is_diagnosed_and_a_twhc_test_can_be_asked_for() {
+    let c = fixture("twhc/none-pack201.csv");
+    let dir = scratch("twhc");
+    let run = |out: &str, extra: &[&str]| -> serde_json::Value {
+        let o = ok(
+            bin()
+                .args(twhc_args(&c, &dir.join(out), extra))
+                .output()
+                .unwrap(),
+            "diagnose",
+        );
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let whole = run(
+        "whole",
+        &[
+            "--test",
+            "triaxial-1MPa",
+            "--test",
+            "twhc",
+            "--no-next-test",
+        ],
+    );
+    assert_eq!(whole["decision"], "none", "{}", whole["verdict"]);
+    let feats = whole["noise"]["features"].as_array().unwrap();
+    let twhc: Vec<&serde_json::Value> = feats.iter().filter(|x| x["test"] == "twhc").collect();
+    let names: Vec<&str> = twhc
+        .iter()
+        .map(|x| x["feature"].as_str().unwrap())
+        .collect();
+    assert!(names.contains(&"elastic_convergence"), "{names:?}");
+    assert!(
+        names.iter().all(|n| [
+            "elastic_convergence",
+            "failure_pressure",
+            "post_failure_convergence"
+        ]
+        .contains(n)),
+        "{names:?}"
+    );
+    let e = twhc
+        .iter()
+        .find(|x| x["feature"] == "elastic_convergence")
+        .unwrap();
+    let off = (f(&e["measured"]) - f(&e["baseline"])).abs() / f(&e["sd_total"]);
+    assert!(
+        off < 3.0,
+        "elastic convergence {off:.2} noise widths off: {e}"
+    );
+
+    let tri = run(
+        "triaxial",
+        &[
+            "--test",
+            "triaxial-1MPa",
+            "--test",
+            "triaxial-4MPa",
+            "--next-test-kinds",
+            "twhc",
+        ],
+    );
+    let nt = &tri["next_test"];
+    assert!(
+        nt.is_object(),
+        "softening cannot be seen here: a test is asked for: {tri}"
+    );
+    let grid = nt["grid"].as_array().unwrap();
+    let t = grid
+        .iter()
+        .find(|t| t["test"] == "twhc")
+        .unwrap_or_else(|| panic!("no TWHC test scored: {nt}"));
+    assert_eq!(t["kind"], "twhc");
+    assert!(t["strain_rate_per_s"].is_null());
+    assert_eq!(f(&t["pressure_rate_mpa_per_s"]), 12.5);
+    for p in nt["today"]["pairs"].as_array().unwrap() {
+        let after = t["pairs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|q| q["truth"] == p["truth"] && q["taken_for"] == p["taken_for"])
+            .unwrap();
+        assert!(f(&after["chi2"]) >= f(&p["chi2"]) - 1e-6, "{p} -> {after}");
+    }
+    if nt["test"] == "twhc" {
+        assert!(nt["template"]
+            .as_str()
+            .unwrap()
+            .starts_with("test,kind,pressure_mpa,convergence_mm\ntwhc,twhc,"));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -265,8 +265,9 @@ pub const POST_FAILURE_AT: f64 = 0.15;
 /// failure pressure (where the convergence leaves the line by the TWHC driver's factor) and
 /// the convergence beyond the line at [`POST_FAILURE_AT`] above it. A curve that does not
 /// fail in its window has no failure features, unless `unmasked` (a model read under a
-/// measurement that failed): then its largest pressure stands for the failure pressure, as
-/// in compare, a residual rather than a gap.
+/// measurement that failed): then the pressure of its largest convergence (its largest
+/// pressure, as in compare, on a curve that closes to its end) stands for the failure
+/// pressure, a residual rather than a gap.
 pub fn extract_twhc(c: &Sampled, unmasked: bool) -> Values {
     let mut out: Values = [None; COUNT];
     let n = c.strain.len();
@@ -276,14 +277,23 @@ pub fn extract_twhc(c: &Sampled, unmasked: bool) -> Values {
     let p = &c.strain;
     let v = smooth(&c.q);
     let p_max = p.iter().cloned().fold(0.0, f64::max);
-    let Some(o) = onset(p, &v, p_max) else {
+    // The reference of the elastic window: the pressure of the largest convergence, which is
+    // the largest pressure on a curve that closes to its end; a hole whose gauge collapses
+    // (the convergence falls back to zero while the pressure ramps on, to 50 MPa in a grid
+    // run that never met its stop rule) is read up to its collapse.
+    let top = crate::compare::peak_index(&v);
+    let p_ref = p[top];
+    if p_ref <= 0.0 || p_ref.is_nan() {
+        return out;
+    }
+    let Some(o) = onset(p, &v, p_ref) else {
         return out;
     };
     // m/Pa to mm/MPa.
     out[COMPRESSION] = Some(o.slope * 1e9);
     let pf = match o.failure {
         Some(k) => p[k],
-        None if unmasked => p_max,
+        None if unmasked => p_ref,
         None => return out,
     };
     out[COMPRESSION + 1] = Some(pf / 1e6);
@@ -301,10 +311,13 @@ const WINDOW_NARROWINGS: usize = 4;
 /// another's pressure, before the end of the window the measurement sets, and a line fitted
 /// across its failure is no elastic convergence. The window's top drops to 0.8 x the first
 /// point off the line by the driver's factor (either way: a hole that collapses can read
-/// less convergence), and the line is fitted again, while two points are left in it.
+/// less convergence), and the line is fitted again; the narrowest window whose line still
+/// stands (two points or more, rising) is kept.
 fn onset(p: &[f64], v: &[f64], p_ref: f64) -> Option<CurveOnset> {
     let lo = FIT_WINDOW.0 * p_ref;
     let mut hi = FIT_WINDOW.1 * p_ref;
+    // The narrowest window whose line still stands (two points or more, rising).
+    let mut line: Option<(f64, f64, f64)> = None;
     for _ in 0..=WINDOW_NARROWINGS {
         let pts: Vec<(f64, f64)> = p
             .iter()
@@ -312,31 +325,34 @@ fn onset(p: &[f64], v: &[f64], p_ref: f64) -> Option<CurveOnset> {
             .filter(|(&x, _)| x >= lo && x <= hi)
             .map(|(&x, &y)| (x, y))
             .collect();
-        let (c, s) = fit_line(&pts).filter(|l| l.1 > 0.0 && l.1.is_finite())?;
+        let Some((c, s)) = fit_line(&pts).filter(|l| l.1 > 0.0 && l.1.is_finite()) else {
+            break;
+        };
+        line = Some((c, s, hi));
         let off = |x: f64, y: f64| {
-            let line = c + s * x;
-            line > 0.0 && (y > FAILURE_FACTOR * line || y < line / FAILURE_FACTOR)
+            let at = c + s * x;
+            at > 0.0 && (y > FAILURE_FACTOR * at || y < at / FAILURE_FACTOR)
         };
         // Off the line inside the window (past its first quarter: the bedding-in at the start
         // scatters about a line through small values).
-        let inside = pts
+        match pts
             .iter()
-            .find(|&&(x, y)| x > lo + 0.25 * (hi - lo) && off(x, y));
-        if let Some(&(x, _)) = inside {
-            hi = 0.8 * x;
-            continue;
+            .find(|&&(x, y)| x > lo + 0.25 * (hi - lo) && off(x, y))
+        {
+            Some(&(x, _)) => hi = 0.8 * x,
+            None => break,
         }
-        let failure = p
-            .iter()
-            .zip(v)
-            .position(|(&x, &y)| x > hi && y > FAILURE_FACTOR * (c + s * x));
-        return Some(CurveOnset {
-            slope: s,
-            intercept: c,
-            failure,
-        });
     }
-    None
+    let (c, s, hi) = line?;
+    let failure = p
+        .iter()
+        .zip(v)
+        .position(|(&x, &y)| x > hi && y > FAILURE_FACTOR * (c + s * x));
+    Some(CurveOnset {
+        slope: s,
+        intercept: c,
+        failure,
+    })
 }
 
 /// The measurement noise of a curve, one standard deviation per point, of q (Pa) and of the
