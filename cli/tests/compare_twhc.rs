@@ -210,11 +210,13 @@ fn a_twhc_comparison_refuses_a_confining_stress_a_coarse_hole_an_annulus_for_tri
             "an annulus serves TWHC tests only",
         ],
     );
+    // diagnose takes TWHC tests (docs/diagnosis.md), but not a curve too short to define an
+    // elastic line and a failure past it.
     refuses(
         "diagnose",
         &rows("0"),
         &["diagnose", "--rmin", "1.2"],
-        &["hole.csv:2", "twhc", "diagnosis does not fit TWHC"],
+        &["--measured (twhc test hole)", "6 points", "12 or more points"],
     );
 }
 

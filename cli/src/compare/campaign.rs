@@ -263,19 +263,6 @@ pub fn read_fingerprinted(
     read_all(&paths, keep)
 }
 
-/// Refuses a TWHC test in a campaign `run` ("the diagnosis") cannot use yet.
-pub fn refuse_twhc(measured: &[Measured], run: &str) -> Result<()> {
-    if let Some(Measured::Twhc(t)) = measured.iter().find(|m| matches!(m, Measured::Twhc(_))) {
-        let short = run.trim_start_matches("the ");
-        return Err(CliError::Input(format!(
-            "{}:{}: test {:?} is a twhc test: {short} does not fit TWHC convergence yet \
-             (`dem-cli compare` and `dem-cli calibrate` do); leave it out with --test",
-            t.origin.file, t.origin.line, t.name
-        )));
-    }
-    Ok(())
-}
-
 /// Reads every measurement file of a comparison: test names unique across the files, only
 /// the tests named in `keep` (all when empty).
 pub fn read_all(files: &[std::path::PathBuf], keep: &[String]) -> Result<Vec<Measured>> {
