@@ -216,7 +216,11 @@ fn a_twhc_comparison_refuses_a_confining_stress_a_coarse_hole_an_annulus_for_tri
         "diagnose",
         &rows("0"),
         &["diagnose", "--rmin", "1.2"],
-        &["--measured (twhc test hole)", "6 points", "12 or more points"],
+        &[
+            "--measured (twhc test hole)",
+            "6 points",
+            "12 or more points",
+        ],
     );
 }
 
