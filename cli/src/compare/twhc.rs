@@ -46,12 +46,7 @@ pub struct CurveOnset {
 /// `p_ref` (the measured largest pressure, for the model's curve too, so both are read alike).
 pub fn curve_onset(pressure: &[f64], convergence: &[f64], p_ref: f64) -> CurveOnset {
     let (lo, hi) = (FIT_WINDOW.0 * p_ref, FIT_WINDOW.1 * p_ref);
-    let pts: Vec<(f64, f64)> = pressure
-        .iter()
-        .zip(convergence)
-        .filter(|(&p, _)| p >= lo && p <= hi)
-        .map(|(&p, &c)| (p, c))
-        .collect();
+    let pts = window(pressure, convergence, lo, hi);
     let Some((c, s)) = fit_line(&pts).filter(|l| l.1 > 0.0) else {
         return CurveOnset {
             slope: 0.0,
@@ -59,15 +54,35 @@ pub fn curve_onset(pressure: &[f64], convergence: &[f64], p_ref: f64) -> CurveOn
             failure: None,
         };
     };
-    let failure = pressure
-        .iter()
-        .zip(convergence)
-        .position(|(&p, &v)| p > hi && v > FAILURE_FACTOR * (c + s * p));
     CurveOnset {
         slope: s,
         intercept: c,
-        failure,
+        failure: failure_past(pressure, convergence, hi, (c, s)),
     }
+}
+
+/// The points of `(pressure, convergence)` with the pressure in `[lo, hi]`.
+pub fn window(pressure: &[f64], convergence: &[f64], lo: f64, hi: f64) -> Vec<(f64, f64)> {
+    pressure
+        .iter()
+        .zip(convergence)
+        .filter(|(&p, _)| p >= lo && p <= hi)
+        .map(|(&p, &c)| (p, c))
+        .collect()
+}
+
+/// The first point past `hi` whose convergence exceeds [`FAILURE_FACTOR`] times the elastic
+/// line `(intercept, slope)`: the onset of failure.
+pub fn failure_past(
+    pressure: &[f64],
+    convergence: &[f64],
+    hi: f64,
+    (c, s): (f64, f64),
+) -> Option<usize> {
+    pressure
+        .iter()
+        .zip(convergence)
+        .position(|(&p, &v)| p > hi && v > FAILURE_FACTOR * (c + s * p))
 }
 
 /// Stage of each measured point in [`super::STAGES`] (0 elastic, 1 pre_peak, 3 post_peak).

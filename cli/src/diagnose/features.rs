@@ -12,7 +12,7 @@
 
 use crate::compare::campaign::{CurveTest, TwhcTest};
 use crate::compare::interpolate;
-use crate::compare::twhc::{CurveOnset, FIT_WINDOW};
+use crate::compare::twhc::{failure_past, window, CurveOnset, FIT_WINDOW};
 use crate::lab::triaxial::CurvePoint;
 use crate::lab::twhc::{fit_line, FAILURE_FACTOR};
 use serde::{Deserialize, Serialize};
@@ -319,12 +319,7 @@ fn onset(p: &[f64], v: &[f64], p_ref: f64) -> Option<CurveOnset> {
     // The narrowest window whose line still stands (two points or more, rising).
     let mut line: Option<(f64, f64, f64)> = None;
     for _ in 0..=WINDOW_NARROWINGS {
-        let pts: Vec<(f64, f64)> = p
-            .iter()
-            .zip(v)
-            .filter(|(&x, _)| x >= lo && x <= hi)
-            .map(|(&x, &y)| (x, y))
-            .collect();
+        let pts = window(p, v, lo, hi);
         let Some((c, s)) = fit_line(&pts).filter(|l| l.1 > 0.0 && l.1.is_finite()) else {
             break;
         };
@@ -344,14 +339,10 @@ fn onset(p: &[f64], v: &[f64], p_ref: f64) -> Option<CurveOnset> {
         }
     }
     let (c, s, hi) = line?;
-    let failure = p
-        .iter()
-        .zip(v)
-        .position(|(&x, &y)| x > hi && y > FAILURE_FACTOR * (c + s * x));
     Some(CurveOnset {
         slope: s,
         intercept: c,
-        failure,
+        failure: failure_past(p, v, hi, (c, s)),
     })
 }
 
