@@ -3,7 +3,8 @@
 //! PFC2D conventions: a disk is a cylinder of unit thickness (`t = 1 m`), so its mass is
 //! `rho * pi * r^2` and its moment of inertia `m r^2 / 2`. Positions are stored as a
 //! compensated pair (`pos + pos_lo`) so that f32 runs keep the tiny per-step motion of a
-//! quasi-static test instead of rounding it away (see validation.md, "a precision fact").
+//! quasi-static test instead of rounding it away (docs/precision.md: f32 spacing near 0.1 m is
+//! about 7e-9 m, a disk moves about 1e-8 m per step).
 
 use crate::real::{v2, Real, Vector, V2};
 

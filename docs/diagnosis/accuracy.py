@@ -15,6 +15,8 @@ result comes in, with what is still missing said.
     python3 docs/diagnosis/accuracy.py                       # the scored set
     python3 docs/diagnosis/accuracy.py --table-only           # tabulate what is there
     python3 docs/diagnosis/accuracy.py --seeds 901 --out /tmp/dem-tuning   # a tuning set
+    python3 docs/diagnosis/accuracy.py --effects none,rate_strength --confining 1,2,4,2@2 \
+        --out /tmp/dem-rate                                   # campaigns at two rates
 
 Standard library only.
 """
@@ -106,7 +108,8 @@ def make(args, seed):
     if not os.path.exists(truth):
         cmd = [sys.executable, os.path.join(ROOT, "fixtures/hidden-effect/make.py"), "--shift",
                "--seeds", str(seed), "--effects", ",".join(args.effects), "--rmin", args.rmin,
-               "--max-strain", args.max_strain, "--out", folder, "--bin", args.bin]
+               "--max-strain", args.max_strain, "--confining", args.confining, "--out", folder,
+               "--bin", args.bin]
         subprocess.run(cmd, check=True, capture_output=True, text=True)
     return [(os.path.join(folder, c["file"]), c) for c in read_truth(truth)]
 
@@ -197,6 +200,8 @@ def main():
     p.add_argument("--effects", default=",".join(EFFECTS))
     p.add_argument("--rmin", default="2.0")
     p.add_argument("--max-strain", default="0.016")
+    p.add_argument("--confining", default="1,2,4",
+                   help="make.py's --confining: the tests, MPa[@RATE], comma-separated")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--flags", default="", help="extra diagnose flags, one string")
     p.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "dem-cli"))
