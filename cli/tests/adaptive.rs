@@ -9,8 +9,9 @@
 //! the sensitivity of a small bonded specimen to any perturbation once cracks run, a few
 //! tenths of a percent of the peak in the paired coarse checks of docs/triaxial.md.
 
+mod common;
+
 use dem_cli::checkpoint;
-use dem_cli::genesis::{self, PackConfig, DEFAULT_SIGMA0};
 use dem_cli::lab::triaxial::{
     self, summarise, Controls, DriverState, Loading, Test, TriaxialConfig, TriaxialResult,
 };
@@ -23,22 +24,7 @@ use std::sync::OnceLock;
 /// A coarse specimen (Rmin 2.0 mm, about 300 disks), packed once.
 fn specimen() -> &'static Specimen {
     static SPEC: OnceLock<Specimen> = OnceLock::new();
-    SPEC.get_or_init(|| {
-        let m = Model::preset("sandstone-10").unwrap();
-        let cfg = PackConfig {
-            width: 0.0635,
-            height: 0.127,
-            rmin: 2.0e-3,
-            rratio: 1.66,
-            porosity: 0.16,
-            seed: 2,
-            emod: m.emod * 1e6,
-            sigma0: DEFAULT_SIGMA0,
-            threads: 1,
-        };
-        let s = genesis::pack(&cfg, |_| {}).unwrap();
-        Specimen::parse(&s.to_text(), "test").unwrap()
-    })
+    SPEC.get_or_init(|| common::packed(2.0e-3, 2))
 }
 
 /// A 1 MPa test of sandstone-10 to just past the peak, at quasi-static rate `rate`.

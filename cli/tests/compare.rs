@@ -7,7 +7,6 @@ mod common;
 use dem_cli::args::Precision;
 use dem_cli::compare::campaign::{self, Measured};
 use dem_cli::compare::{compare_curve, model_max_strain, run_test, RunSettings, STAGES};
-use dem_cli::genesis::{self, PackConfig, DEFAULT_SIGMA0};
 use dem_cli::model::Model;
 use dem_cli::output::csv::triaxial_curve;
 use dem_cli::specimen::Specimen;
@@ -18,22 +17,7 @@ use std::sync::OnceLock;
 /// A coarse specimen (Rmin 1.2 mm, about 800 disks), packed once for every test here.
 fn specimen() -> &'static Specimen {
     static SPEC: OnceLock<Specimen> = OnceLock::new();
-    SPEC.get_or_init(|| {
-        let m = Model::preset("sandstone-10").unwrap();
-        let cfg = PackConfig {
-            width: 0.0635,
-            height: 0.127,
-            rmin: 1.2e-3,
-            rratio: 1.66,
-            porosity: 0.16,
-            seed: 3,
-            emod: m.emod * 1e6,
-            sigma0: DEFAULT_SIGMA0,
-            threads: 1,
-        };
-        let s = genesis::pack(&cfg, |_| {}).unwrap();
-        Specimen::parse(&s.to_text(), "test").unwrap()
-    })
+    SPEC.get_or_init(|| common::packed(1.2e-3, 3))
 }
 
 const RATE: f64 = 0.5;

@@ -1,7 +1,8 @@
 //! The compression test at coarse resolution: servo, ordering of the presets, confinement,
 //! determinism across thread counts.
 
-use dem_cli::genesis::{self, PackConfig, DEFAULT_SIGMA0};
+mod common;
+
 use dem_cli::lab::triaxial::{self, cycles, summarise, CurvePoint, Cycles, TriaxialConfig};
 use dem_cli::model::Model;
 use dem_cli::output::csv::triaxial_curve;
@@ -23,22 +24,7 @@ fn servo_specimen() -> &'static Specimen {
 }
 
 fn pack(rmin: f64) -> Specimen {
-    {
-        let m = Model::preset("sandstone-10").unwrap();
-        let cfg = PackConfig {
-            width: 0.0635,
-            height: 0.127,
-            rmin,
-            rratio: 1.66,
-            porosity: 0.16,
-            seed: 3,
-            emod: m.emod * 1e6,
-            sigma0: DEFAULT_SIGMA0,
-            threads: 1,
-        };
-        let s = genesis::pack(&cfg, |_| {}).unwrap();
-        Specimen::parse(&s.to_text(), "test").unwrap()
-    }
+    common::packed(rmin, 3)
 }
 
 fn config(confining_mpa: f64, threads: usize, strain_rate: f64) -> TriaxialConfig {

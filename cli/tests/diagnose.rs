@@ -41,30 +41,43 @@ fn specimen() -> &'static Path {
 
 /// The run flags of every diagnosis here (the fixtures' strain rate): on the seed-1 specimen
 /// file, or, when `extra` asks for `--replicas`, on specimens diagnose packs itself.
-fn args(campaign: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
-    let mut a: Vec<String> = [
-        "diagnose",
-        "--strain-rate",
-        "0.5",
-        "--threads",
-        "1",
-        "--json",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    a.push("--measured".into());
-    a.push(campaign.display().to_string());
-    if extra.contains(&"--replicas") {
-        a.extend(["--rmin".into(), "2.0".into()]);
-    } else {
-        a.push("--specimen".into());
-        a.push(specimen().display().to_string());
-    }
-    a.push("--out".into());
-    a.push(out.display().to_string());
+/// `fixed` flags, then `--measured`, the `between` flags, `--out` and `extra`: the command
+/// line every diagnose here is run with.
+fn command_line(
+    fixed: &[&str],
+    measured: &Path,
+    between: &[String],
+    out: &Path,
+    extra: &[&str],
+) -> Vec<String> {
+    let mut a: Vec<String> = fixed.iter().map(|s| s.to_string()).collect();
+    a.extend(["--measured".into(), measured.display().to_string()]);
+    a.extend(between.iter().cloned());
+    a.extend(["--out".into(), out.display().to_string()]);
     a.extend(extra.iter().map(|s| s.to_string()));
     a
+}
+
+fn args(campaign: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let between = if extra.contains(&"--replicas") {
+        vec!["--rmin".into(), "2.0".into()]
+    } else {
+        vec!["--specimen".into(), specimen().display().to_string()]
+    };
+    command_line(
+        &[
+            "diagnose",
+            "--strain-rate",
+            "0.5",
+            "--threads",
+            "1",
+            "--json",
+        ],
+        campaign,
+        &between,
+        out,
+        extra,
+    )
 }
 
 fn diagnose(campaign: &Path, out: &Path, extra: &[&str]) -> serde_json::Value {
@@ -583,31 +596,30 @@ fn each_test_is_run_at_its_own_strain_rate() {
 /// A diagnosis at Rmin 1.4 mm (the borehole four disks across) on 63.5 mm square specimens,
 /// one replica, two candidates and the smallest budget: cheap enough for a test.
 fn twhc_args(measured: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
-    let mut a: Vec<String> = [
-        "diagnose",
-        "--strain-rate",
-        "0.5",
-        "--threads",
-        "2",
-        "--json",
-        "--rmin",
-        "1.4",
-        "--height",
-        "63.5",
-        "--replicas",
-        "1",
-        "--candidates",
-        "softening,rolling",
-        "--budget",
-        "7",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    a.extend(["--measured".into(), measured.display().to_string()]);
-    a.extend(["--out".into(), out.display().to_string()]);
-    a.extend(extra.iter().map(|s| s.to_string()));
-    a
+    command_line(
+        &[
+            "diagnose",
+            "--strain-rate",
+            "0.5",
+            "--threads",
+            "2",
+            "--json",
+            "--rmin",
+            "1.4",
+            "--height",
+            "63.5",
+            "--replicas",
+            "1",
+            "--candidates",
+            "softening,rolling",
+            "--budget",
+            "7",
+        ],
+        measured,
+        &[],
+        out,
+        extra,
+    )
 }
 
 /// The campaign made without an effect with a TWHC test beside its triaxial ones

@@ -143,7 +143,14 @@ def table(args):
                 continue
             d = json.load(open(res))
             rows.append((name, c, d))
-    cols = ["none"] + [e for e in args.effects if e != "none"] + ["undecided"]
+    # A decision may name an effect outside --effects (a rate campaign decided `rolling`):
+    # it gets a column too, or the matrix would drop it.
+    named = [e for e in args.effects if e != "none"]
+    for _, _, d in rows:
+        r = d["recommended"]
+        if d["decision"] == "effect" and r and r not in named:
+            named.append(r)
+    cols = ["none"] + named + ["undecided"]
     m = {t: {c: 0 for c in cols} for t in args.effects}
     lines = [f"# diagnose accuracy ({len(rows)} campaigns; flags: {args.flags or '(defaults)'})",
              "", "| true \\ decided | " + " | ".join(cols) + " |",

@@ -1,9 +1,12 @@
-//! Helpers the binary-driving test files share: the binary, a fresh scratch folder, and a
-//! check that a run succeeded (its stderr in the failure message).
+//! Helpers the test files share: the binary, a fresh scratch folder, a check that a run
+//! succeeded (its stderr in the failure message), and coarse specimens packed in process.
 
 // Each test file uses the subset it needs.
 #![allow(dead_code)]
 
+use dem_cli::genesis::{self, PackConfig, DEFAULT_SIGMA0};
+use dem_cli::model::Model;
+use dem_cli::specimen::Specimen;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -55,4 +58,23 @@ pub fn coarse_specimen(suite: &str, seed: &str) -> PathBuf {
         "pack",
     );
     p
+}
+
+/// A specimen of the paper's 63.5 x 127 mm at `rmin` (m), packed in process from `seed` with
+/// the default genesis (sandstone-10's modulus, one thread): the in-library tests' specimen.
+pub fn packed(rmin: f64, seed: u64) -> Specimen {
+    let m = Model::preset("sandstone-10").unwrap();
+    let cfg = PackConfig {
+        width: 0.0635,
+        height: 0.127,
+        rmin,
+        rratio: 1.66,
+        porosity: 0.16,
+        seed,
+        emod: m.emod * 1e6,
+        sigma0: DEFAULT_SIGMA0,
+        threads: 1,
+    };
+    let s = genesis::pack(&cfg, |_| {}).unwrap();
+    Specimen::parse(&s.to_text(), "test").unwrap()
 }
