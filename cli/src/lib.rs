@@ -1,6 +1,7 @@
 //! `dem-cli` as a library: the validated configuration, genesis, lab drivers and outputs, so
 //! that integration tests and benchmarks drive exactly what the binary drives.
 
+pub mod app;
 pub mod args;
 pub mod bench;
 pub mod calibrate;
