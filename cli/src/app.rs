@@ -6,6 +6,9 @@ use crate::error::CliError;
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
 
+/// The version of dem (the crates' version), as `dem-cli --version` prints it.
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
 /// The top-level command line of `dem-cli`.
 #[derive(Parser)]
 #[command(
@@ -14,6 +17,10 @@ use std::ffi::OsString;
     about = "2D bonded-particle DEM for weak rock: genesis, lab tests, comparison"
 )]
 pub struct Cli {
+    /// No progress on stderr: neither the bar on a terminal nor the plain lines elsewhere
+    /// (a line every DEM_PROGRESS_SECONDS seconds, default 10).
+    #[arg(short, long, global = true)]
+    pub quiet: bool,
     /// The subcommand and its flags.
     #[command(subcommand)]
     pub command: Command,
@@ -102,6 +109,8 @@ where
 
 /// Runs a parsed command line.
 pub fn dispatch(cli: Cli) -> Result<(), CliError> {
+    // Set on every run, not only when given: an embedder runs many command lines in one process.
+    crate::progress::set_quiet(cli.quiet);
     match cli.command {
         Command::Bench(a) => crate::bench::run(a),
         Command::Pack(a) => crate::cmd::pack::run(&a),
