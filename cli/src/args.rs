@@ -311,12 +311,6 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
         .map_err(|e| CliError::Other(format!("cannot start {threads} threads: {e}")))
 }
 
-/// Creates the output folder (only once the inputs have been validated and the run is done).
-pub fn create_dir(dir: &std::path::Path) -> Result<()> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::Other(format!("cannot create {}: {e}", dir.display())))
-}
-
 /// How a long run protects itself: checkpoints, and the time step's safety factor.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ControlArgs {

@@ -12,14 +12,12 @@
 //! material, not to the packing), at every pair whose gap is at most [`BOND_GAP`] x Rmin.
 
 use crate::error::{CliError, Result};
+use crate::model::BOND_GAP;
 use crate::specimen::{Shape, Specimen};
 use dem_core::measure;
 use dem_core::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-/// Pairs closer than this multiple of Rmin are bonded at installation.
-pub const BOND_GAP: f64 = 0.01;
 
 /// Genesis settings (SI).
 #[derive(Debug, Clone, Copy)]

@@ -16,3 +16,4 @@ pub mod model;
 pub mod output;
 pub mod progress;
 pub mod specimen;
+pub mod state;

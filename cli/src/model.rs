@@ -25,6 +25,10 @@ pub struct ParamDoc {
     pub meaning: &'static str,
 }
 
+/// Pairs closer than this multiple of Rmin are bonded at installation: part of the material
+/// (which pairs the cement joins), so the lab drivers and genesis share it.
+pub const BOND_GAP: f64 = 0.01;
+
 /// Every model parameter, in the order of the `model` block.
 pub const PARAMS: &[ParamDoc] = &[
     ParamDoc {

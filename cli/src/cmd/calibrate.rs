@@ -8,8 +8,8 @@
 //! and carries on, so a resumed calibration writes the same bytes as one never stopped.
 
 use crate::args::{
-    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
-    ModelArgs, RunArgs, SpecimenArgs,
+    output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelArgs,
+    RunArgs, SpecimenArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -18,7 +18,7 @@ use crate::compare::campaign::{self, Measured, Property};
 use crate::compare::{build_report, report, run_campaign_with, Outcome, RunSettings};
 use crate::error::{CliError, Result};
 use crate::model::Model;
-use crate::output::{atomic, csv};
+use crate::output::{atomic, create_dir, csv};
 use crate::specimen::Specimen;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;

@@ -1,10 +1,10 @@
 //! `dem-cli compare`: runs the model through every measured test and reports where it fails.
 
 use crate::args::{output_dir, ModelArgs, RunArgs, SpecimenArgs};
-use crate::cmd::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::compare::campaign::Measured;
 use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
+use crate::lab::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use std::path::PathBuf;
 
 /// The campaign and how the model is run through it: the flags `compare` and `calibrate`
@@ -164,7 +164,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         "twhc": has_twhc.then(|| serde_json::json!({
             "outer_mm": crate::compare::twhc::OUTER_MM,
             "borehole_mm": crate::compare::twhc::BOREHOLE_MM,
-            "pressure_rate_mpa_per_s": crate::cmd::twhc::DEFAULT_PRESSURE_RATE,
+            "pressure_rate_mpa_per_s": crate::lab::twhc::DEFAULT_PRESSURE_RATE,
             "particles": annuli.first().map_or(0, |s| s.disks.len()),
         })),
         "model": model,

@@ -9,8 +9,8 @@
 //! end, with an effect decided, one verification run at the fitted point.
 
 use crate::args::{
-    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
-    ModelArgs, RunArgs, SpecimenArgs, MAX_REPLICAS,
+    output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelArgs,
+    RunArgs, SpecimenArgs, MAX_REPLICAS,
 };
 use crate::calibrate::{self, Knob};
 use crate::checkpoint::{self, Checkpoint};
@@ -28,7 +28,7 @@ use crate::diagnose::signatures::Signature;
 use crate::diagnose::{self, Score};
 use crate::error::{CliError, Result};
 use crate::model::Model;
-use crate::output::atomic;
+use crate::output::{atomic, create_dir};
 use crate::specimen::Specimen;
 use dem_core::law::effects::{EffectDoc, EFFECTS};
 use nalgebra::{DMatrix, DVector};
@@ -1448,7 +1448,7 @@ fn next_test_of(
             confining_mpa: t.confining / 1e6,
             strain_rate_per_s: (!twhc).then_some(t.strain_rate),
             rate_factor: t.rate_factor,
-            pressure_rate_mpa_per_s: twhc.then_some(crate::cmd::twhc::DEFAULT_PRESSURE_RATE),
+            pressure_rate_mpa_per_s: twhc.then_some(crate::lab::twhc::DEFAULT_PRESSURE_RATE),
             score: score(s),
         })
     };

@@ -1,8 +1,8 @@
 //! Figures of a compression test: `plot.svg` and the VTK snapshot series.
 
-use super::triaxial::Summary;
 use crate::error::Result;
 use crate::lab::triaxial::{Snapshot, TriaxialResult};
+use crate::output::summary::CompressionSummary;
 use crate::output::{atomic, plot, vtk};
 use std::path::Path;
 
@@ -12,7 +12,7 @@ pub fn triaxial(
     kind: &str,
     confining: f64,
     r: &TriaxialResult,
-    summary: &Summary,
+    summary: &CompressionSummary,
 ) -> Result<()> {
     let q: Vec<(f64, f64)> = r
         .curve

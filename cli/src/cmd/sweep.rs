@@ -10,14 +10,15 @@
 //! never stopped. A value that goes unstable is kept as far as it is valid and does not stop
 //! the others; the sweep then exits with code 3.
 
-use crate::args::{create_dir, output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
 use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
-use crate::cmd::triaxial::DEFAULT_MAX_STRAIN;
 use crate::error::{CliError, Result};
-use crate::lab::triaxial::{summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig};
+use crate::lab::triaxial::{
+    summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig, DEFAULT_MAX_STRAIN,
+};
 use crate::model::Model;
-use crate::output::{atomic, csv, plot};
+use crate::output::{atomic, create_dir, csv, plot};
 use crate::specimen::Specimen;
 use dem_core::Real;
 use rayon::prelude::*;

@@ -3,16 +3,16 @@
 //! test of a rectangle with a central hole); flags, the checkpointed run, and the outputs
 //! (`curve.csv`, `summary.json`, `plot.svg`, `damage.svg`, `broken_bonds.csv`).
 
-use super::triaxial::{RunFacts, RunRecord, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
 use crate::checkpoint::{self, Checkpoint, Stepper};
 use crate::error::{CliError, Result};
-use crate::lab::triaxial::{Controls, TriaxialConfig};
+use crate::lab::triaxial::{Controls, TriaxialConfig, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::lab::twhc::{
     self, mean_diameter, Annulus, AnnulusState, Plate, PlateState, TwhcConfig, TwhcResult,
-    MIN_HOLE_DIAMETERS,
+    DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE, MIN_HOLE_DIAMETERS,
 };
 use crate::model::Model;
+use crate::output::summary::{RunFacts, RunRecord};
 use crate::output::{atomic, csv, plot};
 use crate::specimen::{Shape, Specimen};
 use dem_core::law::effects::{EffectSet, WithLaw};
@@ -21,12 +21,6 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Default rate of the external pressure, MPa/s: quasi-static at `--rmin 1` (docs/twhc.md:
-/// 25 -> 12.5 -> 6.25 MPa/s changed the elastic convergence by +0.1 % and +0.1 %, the failure
-/// pressure by -29 % and then 0 %: the damage before failure needs the time).
-pub const DEFAULT_PRESSURE_RATE: f64 = 12.5;
-/// Default pressure between curve points, MPa.
-pub const DEFAULT_OUTPUT_EVERY: f64 = 0.25;
 /// Default confining stress of the plate, MPa: at 1 MPa shear bands through the whole plate
 /// hide the breakouts of the coarse specimens.
 pub const DEFAULT_PLATE_CONFINING: f64 = 3.0;

@@ -740,7 +740,7 @@ pub fn write_folder(
     use crate::output::atomic;
     let json = serde_json::to_string_pretty(rep)
         .map_err(|e| crate::error::CliError::Other(e.to_string()))?;
-    crate::args::create_dir(dir)?;
+    crate::output::create_dir(dir)?;
     for (name, svg) in plots {
         atomic::write(&dir.join(name), svg.as_bytes())?;
     }

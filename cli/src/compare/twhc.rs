@@ -13,10 +13,9 @@
 use super::campaign::{Measured, TwhcTest};
 use super::{interpolate, Pair, RunSettings};
 use crate::args::{RunArgs, SpecimenArgs};
-use crate::cmd::twhc::{DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE};
 use crate::error::{CliError, Result};
 use crate::lab::twhc::{annulus_from_block, fit_line, mean_diameter, run_annulus};
-use crate::lab::twhc::{TwhcConfig, TwhcPoint};
+use crate::lab::twhc::{TwhcConfig, TwhcPoint, DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE};
 use crate::lab::twhc::{FAILURE_FACTOR, MIN_HOLE_DIAMETERS};
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};

@@ -1,7 +1,6 @@
 //! The pointwise score of one model run against one measured curve (deviatoric stress and,
-//! where measured, volumetric strain, per stage) and the mean of replica curves: what the
-//! baseline's calibration minimises, and what the reports and the verification run print
-//! beside the features.
+//! where measured, volumetric strain, per stage): what the baseline's calibration minimises,
+//! and what the reports and the verification run print beside the features.
 //!
 //! The score adds the volumetric strain to compare's q error because q alone cannot tell a
 //! stiffer contact from a stiffer bond in shear, nor a dilating contact from a weaker one;
@@ -108,61 +107,6 @@ pub(crate) fn finite((s, r): (Score, Vec<f64>)) -> (Score, Vec<f64>) {
         },
         vec![w; n],
     )
-}
-
-/// The mean of replica curves (the same test on specimens packed with different seeds), at
-/// the first curve's axial strains: the micro-model's expected curve, which is what a lab
-/// specimen of millions of grains measures, rather than one coarse packing's. Each other
-/// curve is interpolated linearly (held at its ends). The bond-break counts are the rounded
-/// means.
-pub fn mean_curve(curves: &[Vec<CurvePoint>]) -> Vec<CurvePoint> {
-    let Some(first) = curves.first() else {
-        return Vec::new();
-    };
-    if curves.len() == 1 {
-        return first.clone();
-    }
-    let k = curves.len() as f64;
-    let axes: Vec<Vec<f64>> = curves
-        .iter()
-        .map(|c| c.iter().map(|p| p.axial_strain).collect())
-        .collect();
-    let fields: [fn(&CurvePoint) -> f64; 6] = [
-        |p| p.lateral_strain,
-        |p| p.volumetric_strain,
-        |p| p.sigma1,
-        |p| p.sigma3,
-        |p| p.broken_tension as f64,
-        |p| p.broken_shear as f64,
-    ];
-    let values: Vec<Vec<Vec<f64>>> = curves
-        .iter()
-        .map(|c| fields.iter().map(|&f| c.iter().map(f).collect()).collect())
-        .collect();
-    first
-        .iter()
-        .map(|p| {
-            let mut m = [0.0f64; 6];
-            for (c, ax) in values.iter().zip(&axes) {
-                for (j, v) in c.iter().enumerate() {
-                    m[j] += if ax.is_empty() {
-                        0.0
-                    } else {
-                        interpolate(ax, v, p.axial_strain)
-                    };
-                }
-            }
-            CurvePoint {
-                axial_strain: p.axial_strain,
-                lateral_strain: m[0] / k,
-                volumetric_strain: m[1] / k,
-                sigma1: m[2] / k,
-                sigma3: m[3] / k,
-                broken_tension: (m[4] / k).round() as usize,
-                broken_shear: (m[5] / k).round() as usize,
-            }
-        })
-        .collect()
 }
 
 /// The RMS of the errors (0 for none).
@@ -282,32 +226,5 @@ mod tests {
             assert!((norm - s.error).abs() < 1e-12 * s.error, "{norm} vs {s:?}");
             assert_eq!(r.len(), if lat { 202 } else { 101 });
         }
-    }
-
-    #[test]
-    fn the_mean_of_two_linear_curves_sampled_apart_is_their_midline() {
-        // q = 1e9 e and q = 3e9 e (lateral -0.2 e and -0.4 e), the second on other strains:
-        // linear interpolation is exact on lines, so the mean is q = 2e9 e, lateral -0.3 e.
-        let a: Vec<CurvePoint> = (0..11)
-            .map(|i| point(1e-3 * i as f64, 1e9 * 1e-3 * i as f64, -0.2e-3 * i as f64))
-            .collect();
-        let b: Vec<CurvePoint> = (0..8)
-            .map(|i| {
-                let e = 1.5e-3 * i as f64;
-                point(e, 3e9 * e, -0.4 * e)
-            })
-            .collect();
-        let m = mean_curve(&[a.clone(), b]);
-        assert_eq!(m.len(), a.len());
-        for (p, q) in m.iter().zip(&a) {
-            assert_eq!(p.axial_strain, q.axial_strain);
-            assert!((p.q() - 2e9 * p.axial_strain).abs() < 1e-3, "{p:?}");
-            assert!(
-                (p.lateral_strain + 0.3 * p.axial_strain).abs() < 1e-15,
-                "{p:?}"
-            );
-        }
-        // One curve is its own mean.
-        assert_eq!(mean_curve(std::slice::from_ref(&a)), a);
     }
 }

@@ -12,7 +12,9 @@
 use super::curve::{self, Score};
 use super::features::{self, Sampled, Values, COUNT};
 use crate::compare::campaign::{CurveTest, TwhcTest};
-use crate::compare::{interpolate, model_max_strain, run_test, settings_for, twhc, RunSettings};
+use crate::compare::{
+    interpolate, mean_curve, model_max_strain, run_test, settings_for, twhc, RunSettings,
+};
 use crate::error::Result;
 use crate::lab::triaxial::CurvePoint;
 use crate::lab::twhc::TwhcPoint;
@@ -157,7 +159,7 @@ impl LabTest {
                         Raw::Twhc(_) => None,
                     })
                     .collect();
-                let mean = curve::mean_curve(&curves);
+                let mean = mean_curve(&curves);
                 let (score, residual) = curve::assess(t, &mean);
                 Run {
                     score,

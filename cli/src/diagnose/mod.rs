@@ -22,4 +22,4 @@ pub mod noise;
 pub mod report;
 pub mod signatures;
 
-pub use curve::{assess, mean_curve, reduction, rms, score, Score};
+pub use curve::{assess, reduction, rms, score, Score};

@@ -5,8 +5,7 @@ pub mod triaxial;
 pub mod twhc;
 
 use crate::error::{CliError, Result};
-use crate::genesis::BOND_GAP;
-use crate::model::Model;
+use crate::model::{Model, BOND_GAP};
 use crate::specimen::Specimen;
 use dem_core::law::effects::{dispatch, EffectValues, WithLaw};
 use dem_core::measure;

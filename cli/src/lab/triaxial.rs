@@ -82,6 +82,14 @@ impl Loading {
 /// docs/triaxial.md ("Adaptive loading") make the case for adaptive.
 pub const DEFAULT_LOADING: Loading = Loading::Fixed;
 
+/// Default axial strain rate, 1/s: quasi-static at the default resolution, since halving it
+/// to 0.0625/s changed the UCS by -0.5 % (docs/triaxial.md; 0.25 -> 0.125 had changed it by
+/// -2.7 % before calibration). In the calibrated 2 MPa triaxial, 0.25 -> 0.125 changes the
+/// peak by -1.2 %, which is what a user trading accuracy for a 2x faster run gives up.
+pub const DEFAULT_STRAIN_RATE: f64 = 0.125;
+/// Default largest axial strain.
+pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
+
 /// Most the adaptive loading speeds the platens up, as a multiple of the quasi-static rate.
 /// Why 8: at the default 0.125 /s it is 1 /s, the strain rate at which `rate_strength` begins
 /// to strengthen bonds, so the fast stage never reaches the rates that effect reads; and the
@@ -752,7 +760,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         Ok(Self::assemble(w, spec, model, cfg, controls, st))
     }
 
-    /// Rebuilds a test from a checkpoint: the world's state ([`crate::checkpoint::world_bytes`])
+    /// Rebuilds a test from a checkpoint: the world's state ([`crate::state::world_bytes`])
     /// and the driver's. `spec`, `model`, `cfg` and `controls` must be the original ones.
     pub fn resume(
         spec: &Specimen,
@@ -767,7 +775,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         let wc = WorldConfig::new(R::of(1e-9), R::ZERO);
         let mut w = LabWorld::<R, E>::new(wc, model.law::<R, E>(), n, CONTACTS_PER_DISK * n)?;
         w.parallel = cfg.threads > 1;
-        crate::checkpoint::restore_world(&mut w, world)?;
+        crate::state::restore_world(&mut w, world)?;
         if w.disks().len() != n || w.walls().len() != 4 {
             return Err(CliError::Input(format!(
                 "checkpoint world holds {} disks and {} walls, the specimen {n} disks and a box of 4",
@@ -1248,7 +1256,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
     }
 }
 
-impl<R: Real, E: EffectSet<R>> crate::checkpoint::Stepper for Test<R, E> {
+impl<R: Real, E: EffectSet<R>> crate::state::Stepper for Test<R, E> {
     type Event = Event;
     fn done(&self) -> bool {
         Test::done(self)

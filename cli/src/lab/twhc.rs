@@ -20,8 +20,7 @@
 use super::triaxial::{self, CurvePoint, TriaxialConfig};
 use super::{build_world, set_time_step_with, LabWorld, CHECK_EVERY, CONTACTS_PER_DISK};
 use crate::error::{CliError, Result};
-use crate::genesis::BOND_GAP;
-use crate::model::Model;
+use crate::model::{Model, BOND_GAP};
 use crate::specimen::{Shape, Specimen};
 use dem_core::law::effects::{Effect, EffectSet};
 use dem_core::measure;
@@ -45,6 +44,12 @@ pub const POST_FAILURE: f64 = 1.2;
 pub const DEPTH_WINDOW_DEG: f64 = 30.0;
 /// Fewest mean disk diameters a borehole's diameter must span for its lining to be a wall.
 pub const MIN_HOLE_DIAMETERS: f64 = 4.0;
+/// Default rate of the external pressure, MPa/s: quasi-static at `--rmin 1` (docs/twhc.md:
+/// 25 -> 12.5 -> 6.25 MPa/s changed the elastic convergence by +0.1 % and +0.1 %, the failure
+/// pressure by -29 % and then 0 %: the damage before failure needs the time).
+pub const DEFAULT_PRESSURE_RATE: f64 = 12.5;
+/// Default pressure between curve points, MPa.
+pub const DEFAULT_OUTPUT_EVERY: f64 = 0.25;
 
 // ---------------------------------------------------------------------------------------
 // Specimens
@@ -846,7 +851,7 @@ fn restored_world<R: Real, E: EffectSet<R>>(
     let wc = WorldConfig::new(R::of(1e-9), R::ZERO);
     let mut w = LabWorld::<R, E>::new(wc, model.law::<R, E>(), n, CONTACTS_PER_DISK * n)?;
     w.parallel = threads > 1;
-    crate::checkpoint::restore_world(&mut w, world)?;
+    crate::state::restore_world(&mut w, world)?;
     if w.disks().len() != n || w.walls().len() != walls {
         return Err(CliError::Input(format!(
             "checkpoint world holds {} disks and {} walls, the specimen {n} disks and {walls} walls",

@@ -1,0 +1,149 @@
+//! What a lab test's `summary.json` says: the compression test's summary, and the run record
+//! (size, steps, how it ended, the model) every lab test's summary carries.
+
+use crate::error::Result;
+use crate::model::Model;
+use crate::specimen::Specimen;
+use serde::Serialize;
+
+/// `summary.json` of a compression test (triaxial, uniaxial).
+#[derive(Serialize)]
+pub struct CompressionSummary {
+    /// `triaxial` or `uniaxial`.
+    pub test: String,
+    /// Confining stress, MPa.
+    pub confining_mpa: f64,
+    /// Peak deviatoric stress, MPa.
+    pub peak_deviatoric_mpa: f64,
+    /// Axial strain at peak.
+    pub axial_strain_at_peak: f64,
+    /// Secant modulus at 50 % of peak, MPa.
+    pub youngs_modulus_mpa: f64,
+    /// Poisson's ratio at the same point.
+    pub poisson_ratio: f64,
+    /// Residual deviatoric stress, MPa.
+    pub residual_deviatoric_mpa: f64,
+    /// Axial strain rate, 1/s (the quasi-static one, for an adaptive loading).
+    pub strain_rate_per_s: f64,
+    /// `adaptive` for an adaptive loading; absent at a fixed rate (whose summaries keep the
+    /// bytes they had before there was a choice).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub loading: Option<&'static str>,
+    /// The unload-reload cycles (`--cycle`), in order; absent without them.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub cycles: Vec<CycleRecord>,
+    /// The run's bookkeeping and model.
+    #[serde(flatten)]
+    pub run: RunRecord,
+}
+
+/// One unload-reload cycle in `summary.json`.
+#[derive(Serialize)]
+pub struct CycleRecord {
+    /// Axial strain where the unloading began.
+    pub start_axial_strain: f64,
+    /// Deviatoric stress there, MPa.
+    pub start_deviatoric_mpa: f64,
+    /// Axial strain where the unloading ended.
+    pub end_axial_strain: f64,
+    /// Deviatoric stress there, MPa.
+    pub end_deviatoric_mpa: f64,
+    /// Secant modulus of the unloading branch, MPa: below the first cycle's by the damage done.
+    pub unloading_modulus_mpa: f64,
+    /// Deviatoric stress when the reloading is back at the start strain, MPa.
+    pub return_deviatoric_mpa: f64,
+}
+
+/// What every lab test's `summary.json` records about its run: size, steps, how it ended,
+/// where, and the whole model.
+#[derive(Serialize)]
+pub struct RunRecord {
+    /// Disks.
+    pub particles: usize,
+    /// Bonds installed.
+    pub bonds: usize,
+    /// Steps.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Why the run stopped.
+    pub stop_reason: String,
+    /// Whether the run went to its end: false for a run interrupted or stopped as unstable,
+    /// whose curve then ends where `status` says.
+    pub complete: bool,
+    /// `complete`, or where and why the outputs end and what to do.
+    pub status: String,
+    /// Wall-clock seconds of the run (genesis included when it packed its own specimen).
+    pub wall_seconds: f64,
+    /// `f32` or `f64`.
+    pub precision: String,
+    /// Threads.
+    pub threads: usize,
+    /// Packing seed.
+    pub seed: u64,
+    /// Specimen porosity.
+    pub porosity: f64,
+    /// Bulk density of the specimen, kg/m3.
+    pub bulk_density_kg_m3: f64,
+    /// Every model parameter, in interface units, plus the effects.
+    pub model: ModelBlock,
+}
+
+/// How a run went, for [`RunRecord::new`].
+pub struct RunFacts<'a> {
+    /// Disks.
+    pub particles: usize,
+    /// Bonds installed.
+    pub bonds: usize,
+    /// Steps.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Why the run stopped.
+    pub stop_reason: &'a str,
+    /// How the run ended.
+    pub outcome: &'a Result<()>,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+}
+
+impl RunRecord {
+    /// The record of a run of `model` on `spec` in `precision` with `threads` and `seed`.
+    pub fn new(
+        facts: RunFacts,
+        spec: &Specimen,
+        model: &Model,
+        precision: &str,
+        threads: usize,
+        seed: u64,
+    ) -> Self {
+        let (complete, status) = match facts.outcome {
+            Ok(()) => (true, "complete".to_string()),
+            Err(e) => (false, e.to_string()),
+        };
+        RunRecord {
+            particles: facts.particles,
+            bonds: facts.bonds,
+            steps: facts.steps,
+            dt_s: facts.dt,
+            stop_reason: facts.stop_reason.to_string(),
+            complete,
+            status,
+            wall_seconds: facts.wall_seconds,
+            precision: precision.to_string(),
+            threads,
+            seed,
+            porosity: spec.porosity,
+            bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
+            model: ModelBlock { params: *model },
+        }
+    }
+}
+
+/// The `model` block: every parameter (MPa, degrees, kg/m3) and the active effects.
+#[derive(Serialize)]
+pub struct ModelBlock {
+    /// Parameters, and `active_effects` (name -> value of each effect that is on).
+    #[serde(flatten)]
+    pub params: Model,
+}
