@@ -5,28 +5,10 @@
 
 use crate::error::{CliError, Result};
 use crate::genesis::{PackConfig, DEFAULT_SIGMA0};
+use crate::lab::Precision;
 use crate::model::{self, Model, PRESET_POROSITY};
 use crate::specimen::Specimen;
 use std::path::{Path, PathBuf};
-
-/// Floating-point precision of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Precision {
-    /// Single precision (compensated positions keep quasi-static motion).
-    F32,
-    /// Double precision.
-    F64,
-}
-
-impl Precision {
-    /// Name used in outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            Precision::F32 => "f32",
-            Precision::F64 => "f64",
-        }
-    }
-}
 
 /// The material: preset, model file and overrides.
 #[derive(clap::Args, Debug, Clone, Default)]

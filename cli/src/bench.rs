@@ -10,8 +10,8 @@
 //! The reported stress is LAMMPS's `v_syy`: the yy component of the disk-disk contact virial
 //! plus the kinetic term, over the current area between the walls, in MPa.
 
-pub use crate::args::Precision;
 use crate::error::{CliError, Result};
+pub use crate::lab::Precision;
 use dem_core::measure;
 use dem_core::prelude::*;
 use std::path::{Path, PathBuf};

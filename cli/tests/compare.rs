@@ -4,10 +4,10 @@
 
 mod common;
 
-use dem_cli::args::Precision;
 use dem_cli::compare::campaign::{self, Measured};
 use dem_cli::compare::{compare_curve, model_max_strain, run_test, RunSettings, STAGES};
 use dem_cli::genesis::{self, PackConfig, DEFAULT_SIGMA0};
+use dem_cli::lab::Precision;
 use dem_cli::model::Model;
 use dem_cli::output::csv::triaxial_curve;
 use dem_cli::specimen::Specimen;

@@ -17,6 +17,7 @@ use crate::cmd::compare::CampaignArgs;
 use crate::compare::campaign::{self, Measured, Property};
 use crate::compare::{build_report, report, run_campaign_with, Outcome, RunSettings};
 use crate::error::{CliError, Result};
+use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::{atomic, create_dir, csv};
 use crate::specimen::Specimen;
@@ -90,7 +91,8 @@ struct Job {
     strain_rate: f64,
     output_every: f64,
     max_strain: f64,
-    precision_f32: bool,
+    #[serde(with = "crate::lab::f32_flag")]
+    precision: Precision,
     seed: u64,
     threads: usize,
     /// The replica specimens' text (the runs do not depend on files that may move).
@@ -105,11 +107,7 @@ impl Job {
         RunSettings {
             strain_rate: self.strain_rate,
             output_every: self.output_every,
-            precision: if self.precision_f32 {
-                crate::args::Precision::F32
-            } else {
-                crate::args::Precision::F64
-            },
+            precision: self.precision,
             seed: self.seed,
         }
     }
@@ -198,7 +196,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         strain_rate: c.rate(),
         output_every: c.output_every,
         max_strain: c.max_strain,
-        precision_f32: a.run.precision == crate::args::Precision::F32,
+        precision: a.run.precision,
         seed: a.run.seed,
         threads: a.run.threads,
         specimens: Vec::new(),

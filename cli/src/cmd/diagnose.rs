@@ -27,6 +27,7 @@ use crate::diagnose::report as rep;
 use crate::diagnose::signatures::Signature;
 use crate::diagnose::{self, Score};
 use crate::error::{CliError, Result};
+use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::{atomic, create_dir};
 use crate::specimen::Specimen;
@@ -314,7 +315,8 @@ struct Job {
     budget: usize,
     strain_rate: f64,
     output_every: f64,
-    precision_f32: bool,
+    #[serde(with = "crate::lab::f32_flag")]
+    precision: Precision,
     seed: u64,
     threads: usize,
     /// The replica specimens (text), the first packed with `seed`, the next with `seed + 1`...
@@ -335,11 +337,7 @@ impl Job {
         RunSettings {
             strain_rate: self.strain_rate,
             output_every: self.output_every,
-            precision: if self.precision_f32 {
-                crate::args::Precision::F32
-            } else {
-                crate::args::Precision::F64
-            },
+            precision: self.precision,
             seed: self.seed,
         }
     }
@@ -637,7 +635,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         budget: a.budget,
         strain_rate: c.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE),
         output_every: c.output_every,
-        precision_f32: a.run.precision == crate::args::Precision::F32,
+        precision: a.run.precision,
         seed: a.run.seed,
         threads: a.run.threads,
         specimens: Vec::new(),

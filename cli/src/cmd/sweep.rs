@@ -17,6 +17,7 @@ use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
     summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig, DEFAULT_MAX_STRAIN,
 };
+use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::{atomic, create_dir, csv, plot};
 use crate::specimen::Specimen;
@@ -160,8 +161,7 @@ struct Job {
     controls: Controls,
     /// Values run at a time.
     threads: usize,
-    /// `f32` or `f64`.
-    precision: String,
+    precision: Precision,
     json: bool,
     /// The specimen file's text (exact: it round-trips bit for bit).
     specimen: String,
@@ -253,7 +253,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             ..Controls::default()
         },
         threads: a.run.threads,
-        precision: a.run.precision.name().to_string(),
+        precision: a.run.precision,
         json: a.json,
         specimen: spec.to_text(),
         checkpoint_every: a.control.checkpoint_every,
@@ -261,9 +261,9 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     // Every value's test is built before the folder appears, so that what a test refuses (a
     // specimen of the wrong shape, a world beyond the memory) is refused before any output.
     for m in &job.models {
-        match job.precision.as_str() {
-            "f32" => drop(Test::<f32>::new(&spec, m, &job.cfg, job.controls)?),
-            _ => drop(Test::<f64>::new(&spec, m, &job.cfg, job.controls)?),
+        match job.precision {
+            Precision::F32 => drop(Test::<f32>::new(&spec, m, &job.cfg, job.controls)?),
+            Precision::F64 => drop(Test::<f64>::new(&spec, m, &job.cfg, job.controls)?),
         }
     }
     create_dir(&dir)?;
@@ -315,9 +315,9 @@ fn execute(dir: &Path, job: &Job, spec: &Specimen, fresh: bool) -> Result<()> {
     let outcomes: Vec<Outcome> = pool.install(|| {
         (0..job.values.len())
             .into_par_iter()
-            .map(|k| match job.precision.as_str() {
-                "f32" => value::<f32>(dir, job, spec, k, fresh),
-                _ => value::<f64>(dir, job, spec, k, fresh),
+            .map(|k| match job.precision {
+                Precision::F32 => value::<f32>(dir, job, spec, k, fresh),
+                Precision::F64 => value::<f64>(dir, job, spec, k, fresh),
             })
             .collect::<Result<Vec<_>>>()
     })?;

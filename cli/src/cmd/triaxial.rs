@@ -12,6 +12,7 @@ use crate::lab::triaxial::{
     cycles, summarise, Controls, Cycles, DriverState, Event, Loading, Test, TriaxialConfig,
     TriaxialResult, DEFAULT_LOADING, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE, MAX_CYCLES,
 };
+use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::summary::{CompressionSummary, CycleRecord, RunFacts, RunRecord};
 use crate::output::{atomic, csv};
@@ -181,8 +182,7 @@ struct Job {
     cfg: TriaxialConfig,
     controls: Controls,
     json: bool,
-    /// `f32` or `f64`.
-    precision: String,
+    precision: Precision,
     model: Model,
     /// The specimen file's text (exact: it round-trips bit for bit).
     specimen: String,
@@ -244,7 +244,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             ..Controls::default()
         },
         json: a.json,
-        precision: a.run.precision.name().to_string(),
+        precision: a.run.precision,
         model,
         specimen: spec.to_text(),
         packed,
@@ -279,7 +279,7 @@ fn execute(
         from,
         started,
     };
-    pool.install(|| crate::lab::with_law(&job.precision, &job.model.effects, go))
+    pool.install(|| crate::lab::with_law(job.precision, &job.model.effects, go))
 }
 
 /// A run waiting for its precision and its law's effect type (chosen once, by
@@ -417,7 +417,7 @@ fn summary(
             facts,
             spec,
             &job.model,
-            &job.precision,
+            job.precision,
             job.cfg.threads,
             job.cfg.seed,
         ),

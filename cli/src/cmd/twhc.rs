@@ -11,6 +11,7 @@ use crate::lab::twhc::{
     self, mean_diameter, Annulus, AnnulusState, Plate, PlateState, TwhcConfig, TwhcResult,
     DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE, MIN_HOLE_DIAMETERS,
 };
+use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::summary::{RunFacts, RunRecord};
 use crate::output::{atomic, csv, plot};
@@ -154,7 +155,7 @@ struct Job {
     cfg: TwhcConfig,
     plate: Option<(TriaxialConfig, Controls)>,
     json: bool,
-    precision: String,
+    precision: Precision,
     model: Model,
     specimen: String,
     packed: bool,
@@ -355,7 +356,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         cfg,
         plate,
         json: a.json,
-        precision: a.run.precision.name().to_string(),
+        precision: a.run.precision,
         model,
         specimen: spec.to_text(),
         packed,
@@ -388,7 +389,7 @@ fn execute(
         from,
         started,
     };
-    pool.install(|| crate::lab::with_law(&job.precision, &job.model.effects, go))
+    pool.install(|| crate::lab::with_law(job.precision, &job.model.effects, go))
 }
 
 /// A run waiting for its precision and its law's effect type (chosen once, by
@@ -569,7 +570,7 @@ fn summary(
             facts,
             spec,
             &job.model,
-            &job.precision,
+            job.precision,
             job.cfg.threads,
             job.cfg.seed,
         ),

@@ -18,9 +18,9 @@ pub mod campaign;
 pub mod report;
 pub mod twhc;
 
-use crate::args::Precision;
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{self, summarise, CurvePoint, TriaxialConfig, TriaxialResult};
+use crate::lab::Precision;
 use crate::model::Model;
 use crate::specimen::Specimen;
 use campaign::{CurveTest, Measured, Property, TwhcTest};

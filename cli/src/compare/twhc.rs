@@ -295,7 +295,7 @@ pub fn run(
         seed: s.seed,
         dt_safety: dem_core::integrate::DEFAULT_SAFETY,
     };
-    let r = run_annulus(annulus, model, &cfg, s.precision.name())?;
+    let r = run_annulus(annulus, model, &cfg, s.precision)?;
     Ok(r.curve)
 }
 

@@ -10,6 +10,7 @@ use crate::specimen::Specimen;
 use dem_core::law::effects::{dispatch, EffectValues, WithLaw};
 use dem_core::measure;
 use dem_core::prelude::*;
+use serde::{Deserialize, Serialize};
 
 /// The world every lab test runs: the bonded-particle law with effect `E` (by default none)
 /// over heap storage. A driver becomes effect-generic by taking `E: EffectSet<R>` where it
@@ -105,15 +106,76 @@ pub fn build_world<R: Real, E: EffectSet<R>>(
     Ok(w)
 }
 
-/// Runs `v` in the precision named `precision` (`f32`, else f64) with the law's effect type
-/// for `effects`: both chosen here, once per run, so the step loop inside is monomorphised.
-pub fn with_law<O, V>(precision: &str, effects: &EffectValues, v: V) -> O
+/// Floating-point precision of a run. Saved (checkpoints, summaries) by its name, `f32` or
+/// `f64`: the bytes the string it replaced wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(into = "&'static str", try_from = "String")]
+pub enum Precision {
+    /// Single precision (compensated positions keep quasi-static motion).
+    F32,
+    /// Double precision.
+    F64,
+}
+
+impl Precision {
+    /// Name used in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+}
+
+impl From<Precision> for &'static str {
+    fn from(p: Precision) -> Self {
+        p.name()
+    }
+}
+
+impl TryFrom<String> for Precision {
+    type Error = String;
+    fn try_from(s: String) -> std::result::Result<Self, String> {
+        match s.as_str() {
+            "f32" => Ok(Precision::F32),
+            "f64" => Ok(Precision::F64),
+            _ => Err(format!("precision {s:?}, expected f32 or f64")),
+        }
+    }
+}
+
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// [`Precision`] saved as the flag "is it f32" (the bytes of the `precision_f32: bool` it
+/// replaced in calibrate's and diagnose's checkpoints), for `#[serde(with)]`.
+pub mod f32_flag {
+    use super::Precision;
+
+    /// Writes `true` for f32.
+    pub fn serialize<S: serde::Serializer>(p: &Precision, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_bool(*p == Precision::F32)
+    }
+
+    /// Reads it back.
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Precision, D::Error> {
+        let f32: bool = serde::Deserialize::deserialize(d)?;
+        Ok(if f32 { Precision::F32 } else { Precision::F64 })
+    }
+}
+
+/// Runs `v` in `precision` with the law's effect type for `effects`: both chosen here, once
+/// per run, so the step loop inside is monomorphised.
+pub fn with_law<O, V>(precision: Precision, effects: &EffectValues, v: V) -> O
 where
     V: WithLaw<f32, Out = O> + WithLaw<f64, Out = O>,
 {
     match precision {
-        "f32" => dispatch::<f32, _>(effects, v),
-        _ => dispatch::<f64, _>(effects, v),
+        Precision::F32 => dispatch::<f32, _>(effects, v),
+        Precision::F64 => dispatch::<f64, _>(effects, v),
     }
 }
 
@@ -298,4 +360,30 @@ pub fn unstable_message(
     format!(
         "the run became unstable at step {step} ({phase}): {what}. Likely cause: {cause}. Fix: {fix}. {ends}"
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Checkpoints of format 9 saved the precision as the string `f32`/`f64` (triaxial,
+    /// uniaxial, twhc, sweep) or as the bool `precision_f32` (calibrate, diagnose): the typed
+    /// precision writes the same bytes, so those checkpoints still resume.
+    #[test]
+    fn the_precision_is_saved_with_the_bytes_of_what_it_replaced() {
+        #[derive(Serialize, Deserialize, PartialEq, Debug)]
+        struct Flagged(#[serde(with = "f32_flag")] Precision);
+        for (p, name) in [(Precision::F32, "f32"), (Precision::F64, "f64")] {
+            let bytes = postcard::to_allocvec(&p).unwrap();
+            assert_eq!(bytes, postcard::to_allocvec(name).unwrap());
+            assert_eq!(postcard::from_bytes::<Precision>(&bytes).unwrap(), p);
+            assert_eq!(serde_json::to_string(&p).unwrap(), format!("\"{name}\""));
+            let flag = postcard::to_allocvec(&Flagged(p)).unwrap();
+            assert_eq!(flag, postcard::to_allocvec(&(p == Precision::F32)).unwrap());
+            assert_eq!(postcard::from_bytes::<Flagged>(&flag).unwrap(), Flagged(p));
+        }
+        // Anything else is refused, not read as f64.
+        let other = postcard::to_allocvec("f16").unwrap();
+        assert!(postcard::from_bytes::<Precision>(&other).is_err());
+    }
 }

@@ -18,7 +18,7 @@
 //! depth (docs/twhc.md gives the criterion).
 
 use super::triaxial::{self, CurvePoint, TriaxialConfig};
-use super::{build_world, set_time_step_with, LabWorld, CHECK_EVERY, CONTACTS_PER_DISK};
+use super::{build_world, set_time_step_with, LabWorld, Precision, CHECK_EVERY, CONTACTS_PER_DISK};
 use crate::error::{CliError, Result};
 use crate::model::{Model, BOND_GAP};
 use crate::specimen::{Shape, Specimen};
@@ -1152,12 +1152,12 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
 }
 
 /// Runs a TWHC test on an annulus to its end, quietly and on the calling thread (comparisons
-/// run many at once), in the precision named `precision` with the model's effects.
+/// run many at once), in `precision` with the model's effects.
 pub fn run_annulus(
     spec: &Specimen,
     model: &Model,
     cfg: &TwhcConfig,
-    precision: &str,
+    precision: Precision,
 ) -> Result<TwhcResult> {
     struct Go<'a> {
         spec: &'a Specimen,

@@ -2,6 +2,7 @@
 //! (size, steps, how it ended, the model) every lab test's summary carries.
 
 use crate::error::Result;
+use crate::lab::Precision;
 use crate::model::Model;
 use crate::specimen::Specimen;
 use serde::Serialize;
@@ -76,7 +77,7 @@ pub struct RunRecord {
     /// Wall-clock seconds of the run (genesis included when it packed its own specimen).
     pub wall_seconds: f64,
     /// `f32` or `f64`.
-    pub precision: String,
+    pub precision: Precision,
     /// Threads.
     pub threads: usize,
     /// Packing seed.
@@ -113,7 +114,7 @@ impl RunRecord {
         facts: RunFacts,
         spec: &Specimen,
         model: &Model,
-        precision: &str,
+        precision: Precision,
         threads: usize,
         seed: u64,
     ) -> Self {
@@ -130,7 +131,7 @@ impl RunRecord {
             complete,
             status,
             wall_seconds: facts.wall_seconds,
-            precision: precision.to_string(),
+            precision,
             threads,
             seed,
             porosity: spec.porosity,
