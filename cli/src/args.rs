@@ -10,9 +10,9 @@ use crate::model::{self, Model, PRESET_POROSITY};
 use crate::specimen::Specimen;
 use std::path::{Path, PathBuf};
 
-/// The material: preset, model file and overrides.
+/// The material's parameters: preset, model file and overrides (all genesis needs).
 #[derive(clap::Args, Debug, Clone, Default)]
-pub struct ModelArgs {
+pub struct MaterialArgs {
     /// Material preset: sandstone-10 (default), sandstone-12, sandstone-14.
     #[arg(long)]
     pub material: Option<String>,
@@ -22,6 +22,22 @@ pub struct ModelArgs {
     /// Override one parameter, e.g. `--set pb_ten=4.5` (MPa); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub sets: Vec<String>,
+}
+
+impl MaterialArgs {
+    /// The validated model, without effects.
+    pub fn resolve(&self) -> Result<Model> {
+        model::resolve(self.material.as_deref(), self.model.as_deref(), &self.sets)
+    }
+}
+
+/// The material and the contact-law effects switched on: what a command that loads a
+/// specimen needs.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ModelArgs {
+    /// Preset, model file and overrides.
+    #[command(flatten)]
+    pub material: MaterialArgs,
     /// Switch on a contact-law effect, e.g. `--effect softening=2`; repeatable, applied
     /// after the model file and `--set`. `dem-cli effects` lists names, units and ranges.
     #[arg(long = "effect", value_name = "NAME=VALUE")]
@@ -31,7 +47,7 @@ pub struct ModelArgs {
 impl ModelArgs {
     /// The validated model.
     pub fn resolve(&self) -> Result<Model> {
-        let mut m = model::resolve(self.material.as_deref(), self.model.as_deref(), &self.sets)?;
+        let mut m = self.material.resolve()?;
         for e in &self.effects {
             m.apply_effect(e)?;
         }
@@ -39,12 +55,18 @@ impl ModelArgs {
     }
 }
 
-/// Run settings shared by every command that steps a world.
+/// The kernel's precision, for every command that steps a specimen's world (genesis runs in
+/// f64 whatever it is, so `pack` has none).
 #[derive(clap::Args, Debug, Clone)]
-pub struct RunArgs {
+pub struct PrecisionArgs {
     /// Floating-point precision of the kernel.
     #[arg(long, value_enum, default_value = "f64")]
     pub precision: Precision,
+}
+
+/// Threads and seed, shared by every command that packs or steps a world.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RunArgs {
     /// Threads for force evaluation (results are identical for any count).
     #[arg(long, default_value_t = default_threads())]
     pub threads: usize,
@@ -67,13 +89,9 @@ impl RunArgs {
     }
 }
 
-/// How to obtain a specimen: a file, or genesis with these settings.
+/// The packing genesis makes: size, disk radii and porosity.
 #[derive(clap::Args, Debug, Clone)]
-pub struct SpecimenArgs {
-    /// A specimen file written by `dem-cli pack` (without one, the command packs its own).
-    /// compare, calibrate and diagnose take it once per replica.
-    #[arg(long, value_name = "FILE")]
-    pub specimen: Vec<PathBuf>,
+pub struct PackingArgs {
     /// Minimum disk radius, mm (coarser is faster; the paper's is 0.225).
     #[arg(long, value_name = "MM", default_value_t = 0.225)]
     pub rmin: f64,
@@ -91,7 +109,7 @@ pub struct SpecimenArgs {
     pub porosity: f64,
 }
 
-impl SpecimenArgs {
+impl PackingArgs {
     /// The genesis settings these flags describe, for `model` and `run`.
     pub fn pack_config(&self, model: &Model, run: &RunArgs) -> Result<PackConfig> {
         for (name, v) in [
@@ -131,7 +149,21 @@ impl SpecimenArgs {
         )?;
         Ok(cfg)
     }
+}
 
+/// How to obtain a specimen: a file, or genesis with these settings.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SpecimenArgs {
+    /// A specimen file written by `dem-cli pack` (without one, the command packs its own).
+    /// compare, calibrate and diagnose take it once per replica.
+    #[arg(long, value_name = "FILE")]
+    pub specimen: Vec<PathBuf>,
+    /// The packing made when no file is given.
+    #[command(flatten)]
+    pub packing: PackingArgs,
+}
+
+impl SpecimenArgs {
     /// Loads the specimen file, or packs one (telling the user on stderr).
     pub fn obtain(&self, model: &Model, run: &RunArgs) -> Result<(Specimen, bool)> {
         match self.specimen.as_slice() {
@@ -145,12 +177,13 @@ impl SpecimenArgs {
                 ))
             }
         }
-        let cfg = self.pack_config(model, run)?;
+        let p = &self.packing;
+        let cfg = p.pack_config(model, run)?;
         eprintln!(
             "no --specimen given: packing a {} x {} mm specimen (rmin {} mm, about {} disks, seed {})",
-            self.width,
-            self.height,
-            self.rmin,
+            p.width,
+            p.height,
+            p.rmin,
             cfg.disk_count(),
             run.seed
         );
@@ -214,10 +247,37 @@ impl SpecimenArgs {
         self.specimen.is_empty().then(|| {
             format!(
                 "--rmin {} --rratio {} --width {} --height {} --porosity {} --replicas {k}",
-                self.rmin, self.rratio, self.width, self.height, self.porosity
+                self.packing.rmin,
+                self.packing.rratio,
+                self.packing.width,
+                self.packing.height,
+                self.packing.porosity
             )
         })
     }
+}
+
+/// Where a command writes and what it prints.
+#[derive(clap::Args, Debug, Clone)]
+pub struct OutputArgs {
+    /// Output folder (default: a new folder named after the command or test, with -2, -3...
+    /// appended when it exists).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the command's JSON record (summary.json, report.json, ...) on stdout instead of
+    /// the human summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// How many specimens each model run is averaged over.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ReplicaArgs {
+    /// Specimens each model run is averaged over, packed with seeds --seed, --seed + 1, ...
+    /// (default 1, or one per --specimen file; diagnose's: enough for about 1,200 disks in
+    /// all). More smooth out one coarse packing's scatter, at that many times the cost.
+    #[arg(long = "replicas", value_name = "K")]
+    pub count: Option<usize>,
 }
 
 /// Largest `--replicas` accepted.

@@ -95,9 +95,11 @@ fn model_files_carry_the_effects_both_ways() {
     )
     .unwrap();
     let a = dem_cli::args::ModelArgs {
-        model: Some(d.join("m.toml")),
+        material: dem_cli::args::MaterialArgs {
+            model: Some(d.join("m.toml")),
+            ..Default::default()
+        },
         effects: vec!["softening=3".into()],
-        ..Default::default()
     };
     let r = a.resolve().unwrap();
     assert_eq!(r.effects.get("softening"), Some(3.0));

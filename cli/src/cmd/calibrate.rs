@@ -9,7 +9,7 @@
 
 use crate::args::{
     output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelArgs,
-    RunArgs, SpecimenArgs,
+    OutputArgs, PrecisionArgs, ReplicaArgs, RunArgs, SpecimenArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -23,7 +23,7 @@ use crate::output::{atomic, create_dir, csv};
 use crate::specimen::Specimen;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Default evaluation budget: enough for COBYLA to settle five knobs (its first simplex takes
 /// six evaluations) on a smooth objective.
@@ -51,26 +51,24 @@ pub struct CalibrateArgs {
     /// Most evaluations (each one runs every test of the campaign).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output folder (default: a new `calibrate`); must be new or empty.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print calibrate.json on stdout instead of the summary.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The starting model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads (tests run in parallel, one thread each), seed.
+    /// Threads (tests run in parallel, one thread each), seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed once (the same for every evaluation).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
-    /// Specimens each model run is averaged over, packed with seeds --seed, --seed + 1, ...
-    /// (default 1, or one per --specimen file; more smooth out one coarse packing's scatter,
-    /// at that many times the cost).
-    #[arg(long, value_name = "K")]
-    pub replicas: Option<usize>,
+    /// Specimens each model run is averaged over.
+    #[command(flatten)]
+    pub replicas: ReplicaArgs,
     /// End every compression run once its peak is confirmed (the curve 0.1 % of axial strain
     /// below it), about 40 % fewer steps, for campaigns of pre-peak curves and of properties up
     /// to the peak; refused when a measured curve goes past its peak or a residual stress is
@@ -196,11 +194,11 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         strain_rate: c.rate(),
         output_every: c.output_every,
         max_strain: c.max_strain,
-        precision: a.run.precision,
+        precision: a.kernel.precision,
         seed: a.run.seed,
         threads: a.run.threads,
         specimens: Vec::new(),
-        json: a.json,
+        json: a.output.json,
         stop_at_peak: a.stop_at_peak,
     };
     let measured = job.measured()?;
@@ -218,7 +216,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         }
     }
     crate::compare::twhc::check_flags(&measured, &a.specimen)?;
-    let dir = output_dir(a.out.as_ref(), "calibrate")?;
+    let dir = output_dir(a.output.out.as_ref(), "calibrate")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
             "--out",
@@ -226,7 +224,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted calibration)",
         ));
     }
-    let specs = a.specimen.replicas(&start, &a.run, a.replicas)?;
+    let specs = a.specimen.replicas(&start, &a.run, a.replicas.count)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;
     job.specimens = specs.iter().map(|s| s.to_text()).collect();
     create_dir(&dir)?;

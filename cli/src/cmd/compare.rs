@@ -1,10 +1,13 @@
 //! `dem-cli compare`: runs the model through every measured test and reports where it fails.
 
-use crate::args::{output_dir, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    output_dir, ModelArgs, OutputArgs, PrecisionArgs, ReplicaArgs, RunArgs, SpecimenArgs,
+};
 use crate::compare::campaign::Measured;
 use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
+use crate::lab::Precision;
 use std::path::PathBuf;
 
 /// The campaign and how the model is run through it: the flags `compare` and `calibrate`
@@ -42,12 +45,12 @@ impl CampaignArgs {
         self.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE)
     }
 
-    /// How each model run goes, with the run flags' precision and seed.
-    pub fn settings(&self, run: &RunArgs) -> RunSettings {
+    /// How each model run goes, in `precision` with the run flags' seed.
+    pub fn settings(&self, run: &RunArgs, precision: Precision) -> RunSettings {
         RunSettings {
             strain_rate: self.rate(),
             output_every: self.output_every,
-            precision: run.precision,
+            precision,
             seed: run.seed,
         }
     }
@@ -60,26 +63,24 @@ pub struct CompareArgs {
     /// The campaign and the model runs.
     #[command(flatten)]
     pub campaign: CampaignArgs,
-    /// Output folder for report.html, report.json and the plots (default: a new `compare`).
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print report.json on stdout instead of the table.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads (tests run in parallel, one thread each), seed.
+    /// Threads (tests run in parallel, one thread each), seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed (one for every test).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
-    /// Specimens each test is run on and averaged over, packed with seeds --seed, --seed + 1,
-    /// ... (default 1, or one per --specimen file, as diagnose's and calibrate's reproduce
-    /// commands pass them).
-    #[arg(long, value_name = "K")]
-    pub replicas: Option<usize>,
+    /// Specimens each model run is averaged over.
+    #[command(flatten)]
+    pub replicas: ReplicaArgs,
 }
 
 /// Checks the run flags shared by `compare` and `sweep`.
@@ -114,10 +115,10 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     let measured = campaign::read_all(&c.measured, &c.tests)?;
     let has_twhc = measured.iter().any(|m| matches!(m, Measured::Twhc(_)));
     crate::compare::twhc::check_flags(&measured, &a.specimen)?;
-    let dir = output_dir(a.out.as_ref(), "compare")?;
-    let specs = a.specimen.replicas(&model, &a.run, a.replicas)?;
+    let dir = output_dir(a.output.out.as_ref(), "compare")?;
+    let specs = a.specimen.replicas(&model, &a.run, a.replicas.count)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;
-    let settings = c.settings(&a.run);
+    let settings = c.settings(&a.run, a.kernel.precision);
     let pool = crate::args::thread_pool(a.run.threads)?;
     eprintln!(
         "running the model for {} test(s) on {} specimen(s), {} run(s) at a time",
@@ -149,7 +150,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         "strain_rate_per_s": c.rate(),
         "output_every": c.output_every,
         "max_strain_scalar_runs": c.max_strain,
-        "precision": a.run.precision.name(),
+        "precision": a.kernel.precision.name(),
         "threads": a.run.threads,
         "seed": a.run.seed,
         "particles": specs[0].disks.len(),
@@ -171,7 +172,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     });
     let (rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;
     let json = report::write_folder(&dir, &rep, &plots, &measured)?;
-    if a.json {
+    if a.output.json {
         println!("{json}");
     } else {
         print!("{}", report::table(&rep));

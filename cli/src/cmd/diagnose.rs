@@ -10,7 +10,7 @@
 
 use crate::args::{
     output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelArgs,
-    RunArgs, SpecimenArgs, MAX_REPLICAS,
+    OutputArgs, PrecisionArgs, ReplicaArgs, RunArgs, SpecimenArgs, MAX_REPLICAS,
 };
 use crate::calibrate::{self, Knob};
 use crate::checkpoint::{self, Checkpoint};
@@ -37,7 +37,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Mutex;
 
 /// Default budget of the baseline's calibration (five knobs).
@@ -71,25 +71,24 @@ pub struct DiagnoseArgs {
     /// Evaluations of the baseline calibration (each runs every test).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output folder (default: a new `diagnose`); must be new or empty.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print diagnose.json on stdout instead of the summary.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The starting model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads (model runs in parallel, one thread each), seed.
+    /// Threads (model runs in parallel, one thread each), seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed once (the same for every run).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
-    /// Specimens each model run is averaged over, packed with seeds --seed, --seed + 1, ...
-    /// (default: enough for about 1,200 disks in all; 1 with --specimen).
-    #[arg(long, value_name = "K")]
-    pub replicas: Option<usize>,
+    /// Specimens each model run is averaged over.
+    #[command(flatten)]
+    pub replicas: ReplicaArgs,
     /// Stop early: `start` once the starting model's error on the campaign is known (a few
     /// model runs: how well does this model fit?), `baseline` once the baseline is
     /// calibrated. diagnose.json then has the `baseline` block so far and `stopped_after`.
@@ -635,12 +634,12 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         budget: a.budget,
         strain_rate: c.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE),
         output_every: c.output_every,
-        precision: a.run.precision,
+        precision: a.kernel.precision,
         seed: a.run.seed,
         threads: a.run.threads,
         specimens: Vec::new(),
         pack_flags: None,
-        json: a.json,
+        json: a.output.json,
         stop_after: a.stop_after,
         campaign_replicas: a.campaign_replicas,
         noise_prior: a.noise_prior,
@@ -660,9 +659,9 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
     job.grid = next_grid(a, &tests, job.strain_rate)?;
     let grid_twhc = job.grid.iter().any(|g| g.kind == TestKind::Twhc);
     if grid_twhc && a.specimen.specimen.is_empty() {
-        twhc_resolution(a.specimen.rmin, a.specimen.rratio)?;
+        twhc_resolution(a.specimen.packing.rmin, a.specimen.packing.rratio)?;
     }
-    let dir = output_dir(a.out.as_ref(), "diagnose")?;
+    let dir = output_dir(a.output.out.as_ref(), "diagnose")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
             "--out",
@@ -671,10 +670,10 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         ));
     }
     let sp = &a.specimen;
-    let replicas = match (a.replicas, sp.specimen.len()) {
+    let replicas = match (a.replicas.count, sp.specimen.len()) {
         (Some(k), _) => Some(k),
         (None, 0) => {
-            let n = sp.pack_config(&start, &a.run)?.disk_count().max(1);
+            let n = sp.packing.pack_config(&start, &a.run)?.disk_count().max(1);
             Some(((REPLICA_DISKS as f64 / n as f64).round() as usize).clamp(1, MAX_REPLICAS))
         }
         (None, _) => None,

@@ -1,7 +1,7 @@
 //! `dem-cli pack`: Potyondy & Cundall genesis to a specimen file.
 
-use crate::args::{ModelArgs, RunArgs, SpecimenArgs};
-use crate::error::{CliError, Result};
+use crate::args::{MaterialArgs, PackingArgs, RunArgs};
+use crate::error::Result;
 use crate::output::atomic;
 use std::path::PathBuf;
 
@@ -12,27 +12,23 @@ pub struct PackArgs {
     /// The specimen file to write.
     #[arg(long, value_name = "FILE", default_value = "specimen.txt")]
     pub out: PathBuf,
-    /// The material.
+    /// The material (genesis scales its packing stress by the modulus; effects act at load
+    /// time, not here).
     #[command(flatten)]
-    pub model: ModelArgs,
-    /// Precision, threads, seed.
+    pub model: MaterialArgs,
+    /// Threads, seed (genesis runs in f64 whatever a test's precision).
     #[command(flatten)]
     pub run: RunArgs,
-    /// The specimen, loaded or packed.
+    /// The packing.
     #[command(flatten)]
-    pub specimen: SpecimenArgs,
+    pub packing: PackingArgs,
 }
 
 /// Packs and writes the specimen.
 pub fn run(a: &PackArgs) -> Result<()> {
     a.run.validate()?;
-    if !a.specimen.specimen.is_empty() {
-        return Err(CliError::Input(
-            "pack makes a specimen: --specimen is not accepted here (use --out)".into(),
-        ));
-    }
     let model = a.model.resolve()?;
-    let cfg = a.specimen.pack_config(&model, &a.run)?;
+    let cfg = a.packing.pack_config(&model, &a.run)?;
     let started = std::time::Instant::now();
     let pool = crate::args::thread_pool(a.run.threads)?;
     let spec =

@@ -10,7 +10,9 @@
 //! never stopped. A value that goes unstable is kept as far as it is valid and does not stop
 //! the others; the sweep then exits with code 3.
 
-use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
+};
 use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
 use crate::error::{CliError, Result};
@@ -24,7 +26,7 @@ use crate::specimen::Specimen;
 use dem_core::Real;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Most values in one sweep.
 pub const MAX_VALUES: usize = 32;
@@ -53,18 +55,18 @@ pub struct SweepArgs {
     /// Axial strain between curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
-    /// Output folder (default: a new `sweep-NAME`).
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print sweep.json on stdout instead of the table.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The material the parameter is varied on.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads (values run in parallel, one thread each), seed.
+    /// Threads (values run in parallel, one thread each), seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed (one for every value).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
@@ -223,7 +225,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         models.push(m);
     }
     let label = names.join("+");
-    let dir = output_dir(a.out.as_ref(), &format!("sweep-{label}"))?;
+    let dir = output_dir(a.output.out.as_ref(), &format!("sweep-{label}"))?;
     let (spec, _) = a.specimen.obtain(&base, &a.run)?;
     let job = Job {
         kind: if a.confining == 0.0 {
@@ -253,8 +255,8 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             ..Controls::default()
         },
         threads: a.run.threads,
-        precision: a.run.precision,
-        json: a.json,
+        precision: a.kernel.precision,
+        json: a.output.json,
         specimen: spec.to_text(),
         checkpoint_every: a.control.checkpoint_every,
     };

@@ -5,7 +5,9 @@
 //! `--checkpoint-every` steps and on Ctrl-C. A resumed run continues from the checkpoint's
 //! exact step and writes the same bytes as a run never stopped, `wall_seconds` apart.
 
-use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
+};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
@@ -20,7 +22,7 @@ use crate::specimen::Specimen;
 use dem_core::law::effects::{EffectSet, WithLaw};
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Flags of a compression test.
@@ -43,12 +45,9 @@ pub struct TestArgs {
     /// Axial strain between curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
-    /// Output folder (default: a new folder named after the test).
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print summary.json on stdout instead of the human summary.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Particle snapshots (VTK .vtp with a .pvd series) over the loading.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub snapshots: usize,
@@ -67,9 +66,12 @@ pub struct TestArgs {
     /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads, seed.
+    /// Threads, seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed.
     #[command(flatten)]
     pub specimen: SpecimenArgs,
@@ -221,7 +223,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
     } else {
         format!("triaxial-{confining}MPa")
     };
-    let dir = output_dir(a.out.as_ref(), &label)?;
+    let dir = output_dir(a.output.out.as_ref(), &label)?;
     let (spec, packed) = a.specimen.obtain(&model, &a.run)?;
     let job = Job {
         name: name.to_string(),
@@ -243,8 +245,8 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             stop_at_peak: a.stop_at_peak,
             ..Controls::default()
         },
-        json: a.json,
-        precision: a.run.precision,
+        json: a.output.json,
+        precision: a.kernel.precision,
         model,
         specimen: spec.to_text(),
         packed,

@@ -3,7 +3,9 @@
 //! test of a rectangle with a central hole); flags, the checkpointed run, and the outputs
 //! (`curve.csv`, `summary.json`, `plot.svg`, `damage.svg`, `broken_bonds.csv`).
 
-use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
+};
 use crate::checkpoint::{self, Checkpoint, Stepper};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{Controls, TriaxialConfig, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
@@ -19,7 +21,7 @@ use crate::specimen::{Shape, Specimen};
 use dem_core::law::effects::{EffectSet, WithLaw};
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Default confining stress of the plate, MPa: at 1 MPa shear bands through the whole plate
@@ -74,18 +76,18 @@ pub struct TwhcArgs {
     /// Largest axial strain of the plate (fraction).
     #[arg(long)]
     pub max_strain: Option<f64>,
-    /// Output folder (default: a new folder named after the test).
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print summary.json on stdout instead of the human summary.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads, seed.
+    /// Threads, seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen: a rectangular block (cut here) or an annulus file; packed if none.
     #[command(flatten)]
     pub specimen: SpecimenArgs,
@@ -241,7 +243,7 @@ fn validate(a: &TwhcArgs) -> Result<()> {
             }
         }
         Geometry::Plate => {
-            let side = a.specimen.width.min(a.specimen.height);
+            let side = a.specimen.packing.width.min(a.specimen.packing.height);
             if a.borehole >= side {
                 return Err(CliError::bad(
                     "--borehole (mm)",
@@ -272,12 +274,16 @@ fn validate(a: &TwhcArgs) -> Result<()> {
 /// packed block, cut.
 fn specimen(a: &TwhcArgs, model: &Model) -> Result<(Specimen, bool)> {
     if a.specimen.specimen.is_empty() {
-        check_hole(a.borehole, a.specimen.rmin, a.specimen.rratio)?;
+        check_hole(
+            a.borehole,
+            a.specimen.packing.rmin,
+            a.specimen.packing.rratio,
+        )?;
     }
     let mut block_args = a.specimen.clone();
     if a.geometry == Geometry::Annulus {
-        block_args.width = a.outer;
-        block_args.height = a.outer;
+        block_args.packing.width = a.outer;
+        block_args.packing.height = a.outer;
     }
     let (block, packed) = block_args.obtain(model, &a.run)?;
     let spec = match (a.geometry, block.shape) {
@@ -311,7 +317,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
             a.confining.unwrap_or(DEFAULT_PLATE_CONFINING)
         ),
     };
-    let dir = output_dir(a.out.as_ref(), &label)?;
+    let dir = output_dir(a.output.out.as_ref(), &label)?;
     let (spec, packed) = specimen(a, &model)?;
     let borehole = hole_of(a, &spec);
     let outer = match spec.shape {
@@ -355,8 +361,8 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         borehole_mm: borehole,
         cfg,
         plate,
-        json: a.json,
-        precision: a.run.precision,
+        json: a.output.json,
+        precision: a.kernel.precision,
         model,
         specimen: spec.to_text(),
         packed,

@@ -12,7 +12,7 @@
 
 use super::campaign::{Measured, TwhcTest};
 use super::{interpolate, Pair, RunSettings};
-use crate::args::{RunArgs, SpecimenArgs};
+use crate::args::{PackingArgs, RunArgs, SpecimenArgs};
 use crate::error::{CliError, Result};
 use crate::lab::twhc::{annulus_from_block, fit_line, mean_diameter, run_annulus};
 use crate::lab::twhc::{TwhcConfig, TwhcPoint, DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE};
@@ -202,7 +202,7 @@ pub fn check_flags(measured: &[Measured], args: &SpecimenArgs) -> Result<()> {
     }
     for m in measured {
         if let Measured::Twhc(t) = m {
-            super::check_twhc(t, args.rmin, args.rratio)?;
+            super::check_twhc(t, args.packing.rmin, args.packing.rratio)?;
         }
     }
     Ok(())
@@ -256,8 +256,11 @@ pub fn annuli(
             .collect();
     }
     let block = SpecimenArgs {
-        width: OUTER_MM,
-        height: OUTER_MM,
+        packing: PackingArgs {
+            width: OUTER_MM,
+            height: OUTER_MM,
+            ..args.packing.clone()
+        },
         ..args.clone()
     };
     (0..replicas)
