@@ -15,5 +15,6 @@ pub mod lab;
 pub mod model;
 pub mod output;
 pub mod progress;
+pub mod run;
 pub mod specimen;
 pub mod state;

@@ -87,3 +87,20 @@ pub trait Stepper {
     /// One step; an error ends the run (an instability, with the state so far still valid).
     fn tick(&mut self, events: &mut impl FnMut(Self::Event)) -> Result<()>;
 }
+
+/// What a checkpoint keeps of a lab driver to resume it: the world's bytes and the driver's.
+pub struct Saved {
+    /// The world's state, as [`world_bytes`] wrote it.
+    pub world: Vec<u8>,
+    /// The driver's own state (servo integrals, meters, the curve so far), encoded.
+    pub driver: Vec<u8>,
+}
+
+/// A lab driver whose state a checkpoint can hold: each driver's own resume constructor reads
+/// the two parts back ([`Saved`]).
+pub trait Checkpointed {
+    /// The world's state, encoded with [`world_bytes`].
+    fn world_bytes(&self) -> Result<Vec<u8>>;
+    /// The driver's own state, encoded with [`encode`].
+    fn driver_bytes(&self) -> Result<Vec<u8>>;
+}

@@ -18,8 +18,10 @@ use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::summary::{CompressionSummary, CycleRecord, RunFacts, RunRecord};
 use crate::output::{atomic, csv};
+use crate::run::{LabJob, Run};
 use crate::specimen::Specimen;
-use dem_core::law::effects::{EffectSet, WithLaw};
+use crate::state::Saved;
+use dem_core::law::effects::EffectSet;
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -253,127 +255,87 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         checkpoint_every: a.control.checkpoint_every,
         elapsed_s: 0.0,
     };
-    execute(&dir, job, spec, None, started)
+    crate::run::execute(&dir, job, spec, None, started)
 }
 
 /// Continues the run checkpointed in `dir` (called by `dem-cli resume`).
 pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
-    let started = Instant::now();
-    let job: Job = checkpoint::decode(&c.config, "configuration")?;
-    let st: DriverState = checkpoint::decode(&c.driver, "driver state")?;
-    let spec = Specimen::parse(&job.specimen, "the checkpoint's specimen")?;
-    execute(dir, job, spec, Some((c.world, st)), started)
+    crate::run::resume::<Job>(dir, c)
 }
 
-fn execute(
-    dir: &Path,
-    job: Job,
-    spec: Specimen,
-    from: Option<(Vec<u8>, DriverState)>,
-    started: Instant,
-) -> Result<()> {
-    let threads = job.cfg.threads;
-    let pool = crate::args::thread_pool(threads)?;
-    let go = Drive {
-        dir,
-        job: &job,
-        spec: &spec,
-        from,
-        started,
-    };
-    pool.install(|| crate::lab::with_law(job.precision, &job.model.effects, go))
-}
-
-/// A run waiting for its precision and its law's effect type (chosen once, by
-/// [`crate::lab::with_law`]).
-struct Drive<'a> {
-    dir: &'a Path,
-    job: &'a Job,
-    spec: &'a Specimen,
-    from: Option<(Vec<u8>, DriverState)>,
-    started: Instant,
-}
-
-impl<R: Real> WithLaw<R> for Drive<'_> {
-    type Out = Result<()>;
-    fn run<E: EffectSet<R>>(self) -> Result<()> {
-        drive::<R, E>(self.dir, self.job, self.spec, self.from, self.started)
+impl LabJob for Job {
+    fn command(&self) -> &str {
+        &self.name
     }
-}
+    fn precision(&self) -> Precision {
+        self.precision
+    }
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn threads(&self) -> usize {
+        self.cfg.threads
+    }
+    fn specimen(&self) -> (&str, bool) {
+        (&self.specimen, self.packed)
+    }
+    fn checkpoint_every(&self) -> u64 {
+        self.checkpoint_every
+    }
+    fn elapsed_s(&self) -> f64 {
+        self.elapsed_s
+    }
+    fn set_elapsed_s(&mut self, s: f64) {
+        self.elapsed_s = s;
+    }
 
-/// Writes a checkpoint of `t` into `dir`.
-fn save<R: Real, E: EffectSet<R>>(
-    dir: &Path,
-    job: &Job,
-    t: &Test<R, E>,
-    started: Instant,
-) -> Result<()> {
-    let mut job = job.clone();
-    job.elapsed_s += started.elapsed().as_secs_f64();
-    checkpoint::write(
-        dir,
-        &Checkpoint {
-            command: job.name.clone(),
-            step: t.steps(),
-            config: checkpoint::encode(&job)?,
-            world: checkpoint::world_bytes(t.world())?,
-            driver: checkpoint::encode(t.state())?,
-        },
-    )
-}
-
-fn drive<R: Real, E: EffectSet<R>>(
-    dir: &Path,
-    job: &Job,
-    spec: &Specimen,
-    from: Option<(Vec<u8>, DriverState)>,
-    started: Instant,
-) -> Result<()> {
-    let fresh = from.is_none();
-    let mut t = match from {
-        None => Test::<R, E>::new(spec, &job.model, &job.cfg, job.controls)?,
-        Some((world, st)) => {
-            Test::<R, E>::resume(spec, &job.model, &job.cfg, job.controls, &world, st)?
-        }
-    };
-    let resumed = (!fresh).then(|| (job.name.as_str(), t.steps()));
-    let packed = job.packed.then_some(job.specimen.as_str());
-    checkpoint::begin(dir, resumed, packed, || save(dir, job, &t, started))?;
-    let bar = crate::progress::bar(job.cfg.max_strain, "axial strain");
-    let mut failed: Option<CliError> = None;
-    let mut events = |e: Event| match e {
-        Event::Point(e, _, q) => crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6)),
-        Event::Snapshot(k, s) => {
-            if let Err(e) = super::figures::snapshot(dir, k, &s) {
-                failed.get_or_insert(e);
+    fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Job>, from: Option<Saved>) -> Result<()> {
+        let (dir, job, spec) = (run.dir, run.job, run.spec);
+        let fresh = from.is_none();
+        let mut t = match from {
+            None => Test::<R, E>::new(spec, &job.model, &job.cfg, job.controls)?,
+            Some(s) => {
+                let st: DriverState = checkpoint::decode(&s.driver, "driver state")?;
+                Test::<R, E>::resume(spec, &job.model, &job.cfg, job.controls, &s.world, st)?
             }
+        };
+        run.open(&t, fresh)?;
+        let bar = crate::progress::bar(job.cfg.max_strain, "axial strain");
+        let mut failed: Option<CliError> = None;
+        let mut events = |e: Event| match e {
+            Event::Point(e, _, q) => {
+                crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6))
+            }
+            Event::Snapshot(k, s) => {
+                if let Err(e) = super::figures::snapshot(dir, k, &s) {
+                    failed.get_or_insert(e);
+                }
+            }
+        };
+        let outcome = run.advance(&mut t, &mut events)?;
+        if let Some(e) = failed {
+            return Err(e);
         }
-    };
-    let outcome = checkpoint::run_loop(&mut t, dir, job.checkpoint_every, &mut events, |t| {
-        save(dir, job, t, started)
-    })?;
-    if let Some(e) = failed {
-        return Err(e);
+        bar.finish_and_clear();
+        let wall = run.wall_seconds();
+        let result = t.result();
+        let summary = summary(job, spec, &result, wall, &outcome);
+        write_outputs(
+            dir,
+            &job.label,
+            &job.name,
+            job.confining_mpa,
+            &result,
+            &summary,
+            None,
+        )?;
+        if !t.snapshot_times().is_empty() {
+            super::figures::series(dir, t.snapshot_times())?;
+        }
+        checkpoint::finish(dir, &outcome)?;
+        outcome?;
+        print_summary(dir, job, &summary)
     }
-    bar.finish_and_clear();
-    let wall = job.elapsed_s + started.elapsed().as_secs_f64();
-    let result = t.result();
-    let summary = summary(job, spec, &result, wall, &outcome);
-    write_outputs(
-        dir,
-        &job.label,
-        &job.name,
-        job.confining_mpa,
-        &result,
-        &summary,
-        None,
-    )?;
-    if !t.snapshot_times().is_empty() {
-        super::figures::series(dir, t.snapshot_times())?;
-    }
-    checkpoint::finish(dir, &outcome)?;
-    outcome?;
-    print_summary(dir, job, &summary)
 }
 
 fn summary(

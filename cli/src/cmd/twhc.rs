@@ -6,7 +6,7 @@
 use crate::args::{
     output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
 };
-use crate::checkpoint::{self, Checkpoint, Stepper};
+use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{Controls, TriaxialConfig, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::lab::twhc::{
@@ -17,8 +17,10 @@ use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::summary::{RunFacts, RunRecord};
 use crate::output::{atomic, csv, plot};
+use crate::run::{LabJob, Run};
 use crate::specimen::{Shape, Specimen};
-use dem_core::law::effects::{EffectSet, WithLaw};
+use crate::state::{Checkpointed, Saved, Stepper};
+use dem_core::law::effects::EffectSet;
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -369,165 +371,135 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         checkpoint_every: a.control.checkpoint_every,
         elapsed_s: 0.0,
     };
-    execute(&dir, job, spec, None, started)
+    crate::run::execute(&dir, job, spec, None, started)
 }
 
 /// Continues the run checkpointed in `dir` (called by `dem-cli resume`).
 pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
-    let started = Instant::now();
-    let job: Job = checkpoint::decode(&c.config, "configuration")?;
-    let spec = Specimen::parse(&job.specimen, "the checkpoint's specimen")?;
-    execute(dir, job, spec, Some((c.world, c.driver)), started)
-}
-
-fn execute(
-    dir: &Path,
-    job: Job,
-    spec: Specimen,
-    from: Option<(Vec<u8>, Vec<u8>)>,
-    started: Instant,
-) -> Result<()> {
-    let pool = crate::args::thread_pool(job.cfg.threads)?;
-    let go = Drive {
-        dir,
-        job: &job,
-        spec: &spec,
-        from,
-        started,
-    };
-    pool.install(|| crate::lab::with_law(job.precision, &job.model.effects, go))
-}
-
-/// A run waiting for its precision and its law's effect type (chosen once, by
-/// [`crate::lab::with_law`]).
-struct Drive<'a> {
-    dir: &'a Path,
-    job: &'a Job,
-    spec: &'a Specimen,
-    from: Option<(Vec<u8>, Vec<u8>)>,
-    started: Instant,
-}
-
-impl<R: Real> WithLaw<R> for Drive<'_> {
-    type Out = Result<()>;
-    fn run<E: EffectSet<R>>(self) -> Result<()> {
-        drive::<R, E>(self.dir, self.job, self.spec, self.from, self.started)
-    }
+    crate::run::resume::<Job>(dir, c)
 }
 
 /// Either geometry's test in progress.
-enum Run<R: Real, E: EffectSet<R>> {
+enum HoleTest<R: Real, E: EffectSet<R>> {
     Annulus(Box<Annulus<R, E>>),
     Plate(Box<Plate<R, E>>),
 }
 
-impl<R: Real, E: EffectSet<R>> Run<R, E> {
-    fn build(job: &Job, spec: &Specimen, from: Option<(Vec<u8>, Vec<u8>)>) -> Result<Self> {
+impl<R: Real, E: EffectSet<R>> HoleTest<R, E> {
+    fn build(job: &Job, spec: &Specimen, from: Option<Saved>) -> Result<Self> {
         let m = &job.model;
         Ok(match (&job.plate, from) {
-            (None, None) => Run::Annulus(Box::new(Annulus::new(spec, m, &job.cfg)?)),
-            (None, Some((w, d))) => {
-                let st: AnnulusState = checkpoint::decode(&d, "driver state")?;
-                Run::Annulus(Box::new(Annulus::resume(spec, m, &job.cfg, &w, st)?))
+            (None, None) => HoleTest::Annulus(Box::new(Annulus::new(spec, m, &job.cfg)?)),
+            (None, Some(s)) => {
+                let st: AnnulusState = checkpoint::decode(&s.driver, "driver state")?;
+                HoleTest::Annulus(Box::new(Annulus::resume(spec, m, &job.cfg, &s.world, st)?))
             }
             (Some((tc, ctl)), None) => {
-                Run::Plate(Box::new(Plate::new(spec, m, tc, *ctl, job.cfg.borehole)?))
+                HoleTest::Plate(Box::new(Plate::new(spec, m, tc, *ctl, job.cfg.borehole)?))
             }
-            (Some((tc, ctl)), Some((w, d))) => {
-                let st: PlateState = checkpoint::decode(&d, "driver state")?;
-                Run::Plate(Box::new(Plate::resume(spec, m, tc, *ctl, &w, st)?))
+            (Some((tc, ctl)), Some(s)) => {
+                let st: PlateState = checkpoint::decode(&s.driver, "driver state")?;
+                HoleTest::Plate(Box::new(Plate::resume(spec, m, tc, *ctl, &s.world, st)?))
             }
         })
     }
 
     fn result(&self) -> TwhcResult {
         match self {
-            Run::Annulus(t) => t.result(),
-            Run::Plate(t) => t.result(),
+            HoleTest::Annulus(t) => t.result(),
+            HoleTest::Plate(t) => t.result(),
         }
-    }
-
-    fn save(&self, dir: &Path, job: &Job, started: Instant) -> Result<()> {
-        let mut job = job.clone();
-        job.elapsed_s += started.elapsed().as_secs_f64();
-        let (world, driver) = match self {
-            Run::Annulus(t) => (
-                checkpoint::world_bytes(t.world())?,
-                checkpoint::encode(t.state())?,
-            ),
-            Run::Plate(t) => (
-                checkpoint::world_bytes(t.world())?,
-                checkpoint::encode(&t.state())?,
-            ),
-        };
-        checkpoint::write(
-            dir,
-            &Checkpoint {
-                command: "twhc".into(),
-                step: Stepper::steps(self),
-                config: checkpoint::encode(&job)?,
-                world,
-                driver,
-            },
-        )
     }
 }
 
-impl<R: Real, E: EffectSet<R>> Stepper for Run<R, E> {
+impl<R: Real, E: EffectSet<R>> Checkpointed for HoleTest<R, E> {
+    fn world_bytes(&self) -> Result<Vec<u8>> {
+        match self {
+            HoleTest::Annulus(t) => t.world_bytes(),
+            HoleTest::Plate(t) => t.world_bytes(),
+        }
+    }
+    fn driver_bytes(&self) -> Result<Vec<u8>> {
+        match self {
+            HoleTest::Annulus(t) => t.driver_bytes(),
+            HoleTest::Plate(t) => t.driver_bytes(),
+        }
+    }
+}
+
+impl<R: Real, E: EffectSet<R>> Stepper for HoleTest<R, E> {
     /// A curve point: (pressure or sigma1, convergence), SI.
     type Event = (f64, f64);
     fn done(&self) -> bool {
         match self {
-            Run::Annulus(t) => t.done(),
-            Run::Plate(t) => t.done(),
+            HoleTest::Annulus(t) => t.done(),
+            HoleTest::Plate(t) => t.done(),
         }
     }
     fn steps(&self) -> u64 {
         match self {
-            Run::Annulus(t) => t.steps(),
-            Run::Plate(t) => t.steps(),
+            HoleTest::Annulus(t) => t.steps(),
+            HoleTest::Plate(t) => t.steps(),
         }
     }
     fn tick(&mut self, events: &mut impl FnMut((f64, f64))) -> Result<()> {
         let mut point = |p: f64, c: f64| events((p, c));
         match self {
-            Run::Annulus(t) => t.tick(&mut point),
-            Run::Plate(t) => t.tick(&mut point),
+            HoleTest::Annulus(t) => t.tick(&mut point),
+            HoleTest::Plate(t) => t.tick(&mut point),
         }
     }
 }
 
-fn drive<R: Real, E: EffectSet<R>>(
-    dir: &Path,
-    job: &Job,
-    spec: &Specimen,
-    from: Option<(Vec<u8>, Vec<u8>)>,
-    started: Instant,
-) -> Result<()> {
-    let fresh = from.is_none();
-    let mut t = Run::<R, E>::build(job, spec, from)?;
-    let resumed = (!fresh).then(|| ("twhc", Stepper::steps(&t)));
-    let packed = job.packed.then_some(job.specimen.as_str());
-    checkpoint::begin(dir, resumed, packed, || t.save(dir, job, started))?;
-    let (max, what) = match &job.plate {
-        None => (job.cfg.hold.unwrap_or(job.cfg.pressure_max) / 1e6, "MPa"),
-        Some(_) => (job.cfg.pressure_max / 1e6, "MPa sigma1"),
-    };
-    let bar = crate::progress::bar(max, what);
-    let mut point = |(p, c): (f64, f64)| {
-        crate::progress::update(&bar, p / 1e6, &format!("convergence {:.4} mm", c * 1e3))
-    };
-    let outcome = checkpoint::run_loop(&mut t, dir, job.checkpoint_every, &mut point, |t| {
-        t.save(dir, job, started)
-    })?;
-    bar.finish_and_clear();
-    let wall = job.elapsed_s + started.elapsed().as_secs_f64();
-    let result = t.result();
-    let summary = summary(job, spec, &result, wall, &outcome);
-    write_outputs(dir, job, &result, &summary)?;
-    checkpoint::finish(dir, &outcome)?;
-    outcome?;
-    print_summary(dir, job, &summary)
+impl LabJob for Job {
+    fn command(&self) -> &str {
+        "twhc"
+    }
+    fn precision(&self) -> Precision {
+        self.precision
+    }
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn threads(&self) -> usize {
+        self.cfg.threads
+    }
+    fn specimen(&self) -> (&str, bool) {
+        (&self.specimen, self.packed)
+    }
+    fn checkpoint_every(&self) -> u64 {
+        self.checkpoint_every
+    }
+    fn elapsed_s(&self) -> f64 {
+        self.elapsed_s
+    }
+    fn set_elapsed_s(&mut self, s: f64) {
+        self.elapsed_s = s;
+    }
+
+    fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Job>, from: Option<Saved>) -> Result<()> {
+        let (dir, job, spec) = (run.dir, run.job, run.spec);
+        let fresh = from.is_none();
+        let mut t = HoleTest::<R, E>::build(job, spec, from)?;
+        run.open(&t, fresh)?;
+        let (max, what) = match &job.plate {
+            None => (job.cfg.hold.unwrap_or(job.cfg.pressure_max) / 1e6, "MPa"),
+            Some(_) => (job.cfg.pressure_max / 1e6, "MPa sigma1"),
+        };
+        let bar = crate::progress::bar(max, what);
+        let mut point = |(p, c): (f64, f64)| {
+            crate::progress::update(&bar, p / 1e6, &format!("convergence {:.4} mm", c * 1e3))
+        };
+        let outcome = run.advance(&mut t, &mut point)?;
+        bar.finish_and_clear();
+        let wall = run.wall_seconds();
+        let result = t.result();
+        let summary = summary(job, spec, &result, wall, &outcome);
+        write_outputs(dir, job, &result, &summary)?;
+        checkpoint::finish(dir, &outcome)?;
+        outcome?;
+        print_summary(dir, job, &summary)
+    }
 }
 
 fn summary(

@@ -1256,6 +1256,15 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
     }
 }
 
+impl<R: Real, E: EffectSet<R>> crate::state::Checkpointed for Test<R, E> {
+    fn world_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::world_bytes(&self.w)
+    }
+    fn driver_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::encode(&self.st)
+    }
+}
+
 impl<R: Real, E: EffectSet<R>> crate::state::Stepper for Test<R, E> {
     type Event = Event;
     fn done(&self) -> bool {

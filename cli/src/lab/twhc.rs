@@ -978,11 +978,6 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
         &self.w
     }
 
-    /// The driver's state (for checkpoints).
-    pub fn state(&self) -> &AnnulusState {
-        &self.st
-    }
-
     /// The time step, s.
     pub fn dt(&self) -> f64 {
         self.dt
@@ -1188,6 +1183,35 @@ pub struct PlateState {
     observer: Observer,
 }
 
+/// [`PlateState`] borrowed from a running plate: the same fields in the same order, so its
+/// bytes decode as a `PlateState`, without copying the curve to save it.
+#[derive(Serialize)]
+struct PlateStateView<'a> {
+    test: &'a triaxial::DriverState,
+    observer: &'a Observer,
+}
+
+impl<R: Real, E: EffectSet<R>> crate::state::Checkpointed for Plate<R, E> {
+    fn world_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::world_bytes(self.t.world())
+    }
+    fn driver_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::encode(&PlateStateView {
+            test: self.t.state(),
+            observer: &self.observer,
+        })
+    }
+}
+
+impl<R: Real, E: EffectSet<R>> crate::state::Checkpointed for Annulus<R, E> {
+    fn world_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::world_bytes(&self.w)
+    }
+    fn driver_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::encode(&self.st)
+    }
+}
+
 /// The biaxial test of a plate with a central hole, watched by the TWHC observer.
 pub struct Plate<R: Real, E: Effect<R> = ()> {
     t: triaxial::Test<R, E>,
@@ -1245,14 +1269,6 @@ impl<R: Real, E: EffectSet<R>> Plate<R, E> {
     /// The world.
     pub fn world(&self) -> &LabWorld<R, E> {
         self.t.world()
-    }
-
-    /// The state to checkpoint.
-    pub fn state(&self) -> PlateState {
-        PlateState {
-            test: self.t.state().clone(),
-            observer: self.observer.clone(),
-        }
     }
 
     fn sigma1(&self) -> f64 {
