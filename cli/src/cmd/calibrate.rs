@@ -8,8 +8,8 @@
 //! and carries on, so a resumed calibration writes the same bytes as one never stopped.
 
 use crate::args::{
-    create_dir, output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
-    ModelArgs, RunArgs, SpecimenArgs,
+    output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelArgs,
+    OutputArgs, PrecisionArgs, ReplicaArgs, RunArgs, SpecimenArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -17,12 +17,13 @@ use crate::cmd::compare::CampaignArgs;
 use crate::compare::campaign::{self, Measured, Property};
 use crate::compare::{build_report, report, run_campaign_with, Outcome, RunSettings};
 use crate::error::{CliError, Result};
+use crate::lab::Precision;
 use crate::model::Model;
-use crate::output::{atomic, csv};
+use crate::output::{atomic, create_dir, csv};
 use crate::specimen::Specimen;
 use serde::{Deserialize, Serialize};
 use std::cell::RefCell;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Default evaluation budget: enough for COBYLA to settle five knobs (its first simplex takes
 /// six evaluations) on a smooth objective.
@@ -50,26 +51,24 @@ pub struct CalibrateArgs {
     /// Most evaluations (each one runs every test of the campaign).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output folder (default: a new `calibrate`); must be new or empty.
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print calibrate.json on stdout instead of the summary.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The starting model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads (tests run in parallel, one thread each), seed.
+    /// Threads (tests run in parallel, one thread each), seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed once (the same for every evaluation).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
-    /// Specimens each model run is averaged over, packed with seeds --seed, --seed + 1, ...
-    /// (default 1, or one per --specimen file; more smooth out one coarse packing's scatter,
-    /// at that many times the cost).
-    #[arg(long, value_name = "K")]
-    pub replicas: Option<usize>,
+    /// Specimens each model run is averaged over.
+    #[command(flatten)]
+    pub replicas: ReplicaArgs,
     /// End every compression run once its peak is confirmed (the curve 0.1 % of axial strain
     /// below it), about 40 % fewer steps, for campaigns of pre-peak curves and of properties up
     /// to the peak; refused when a measured curve goes past its peak or a residual stress is
@@ -90,7 +89,8 @@ struct Job {
     strain_rate: f64,
     output_every: f64,
     max_strain: f64,
-    precision_f32: bool,
+    #[serde(with = "crate::lab::f32_flag")]
+    precision: Precision,
     seed: u64,
     threads: usize,
     /// The replica specimens' text (the runs do not depend on files that may move).
@@ -105,11 +105,7 @@ impl Job {
         RunSettings {
             strain_rate: self.strain_rate,
             output_every: self.output_every,
-            precision: if self.precision_f32 {
-                crate::args::Precision::F32
-            } else {
-                crate::args::Precision::F64
-            },
+            precision: self.precision,
             seed: self.seed,
         }
     }
@@ -198,11 +194,11 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         strain_rate: c.rate(),
         output_every: c.output_every,
         max_strain: c.max_strain,
-        precision_f32: a.run.precision == crate::args::Precision::F32,
+        precision: a.kernel.precision,
         seed: a.run.seed,
         threads: a.run.threads,
         specimens: Vec::new(),
-        json: a.json,
+        json: a.output.json,
         stop_at_peak: a.stop_at_peak,
     };
     let measured = job.measured()?;
@@ -220,7 +216,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         }
     }
     crate::compare::twhc::check_flags(&measured, &a.specimen)?;
-    let dir = output_dir(a.out.as_ref(), "calibrate")?;
+    let dir = output_dir(a.output.out.as_ref(), "calibrate")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
             "--out",
@@ -228,7 +224,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted calibration)",
         ));
     }
-    let specs = a.specimen.replicas(&start, &a.run, a.replicas)?;
+    let specs = a.specimen.replicas(&start, &a.run, a.replicas.count)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;
     job.specimens = specs.iter().map(|s| s.to_text()).collect();
     create_dir(&dir)?;

@@ -10,19 +10,23 @@
 //! never stopped. A value that goes unstable is kept as far as it is valid and does not stop
 //! the others; the sweep then exits with code 3.
 
-use crate::args::{create_dir, output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
+};
 use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
-use crate::cmd::triaxial::DEFAULT_MAX_STRAIN;
 use crate::error::{CliError, Result};
-use crate::lab::triaxial::{summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig};
+use crate::lab::triaxial::{
+    summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig, DEFAULT_MAX_STRAIN,
+};
+use crate::lab::Precision;
 use crate::model::Model;
-use crate::output::{atomic, csv, plot};
+use crate::output::{atomic, create_dir, csv, plot};
 use crate::specimen::Specimen;
 use dem_core::Real;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Most values in one sweep.
 pub const MAX_VALUES: usize = 32;
@@ -51,18 +55,18 @@ pub struct SweepArgs {
     /// Axial strain between curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
-    /// Output folder (default: a new `sweep-NAME`).
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print sweep.json on stdout instead of the table.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The material the parameter is varied on.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads (values run in parallel, one thread each), seed.
+    /// Threads (values run in parallel, one thread each), seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed (one for every value).
     #[command(flatten)]
     pub specimen: SpecimenArgs,
@@ -159,8 +163,7 @@ struct Job {
     controls: Controls,
     /// Values run at a time.
     threads: usize,
-    /// `f32` or `f64`.
-    precision: String,
+    precision: Precision,
     json: bool,
     /// The specimen file's text (exact: it round-trips bit for bit).
     specimen: String,
@@ -222,7 +225,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         models.push(m);
     }
     let label = names.join("+");
-    let dir = output_dir(a.out.as_ref(), &format!("sweep-{label}"))?;
+    let dir = output_dir(a.output.out.as_ref(), &format!("sweep-{label}"))?;
     let (spec, _) = a.specimen.obtain(&base, &a.run)?;
     let job = Job {
         kind: if a.confining == 0.0 {
@@ -252,17 +255,17 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             ..Controls::default()
         },
         threads: a.run.threads,
-        precision: a.run.precision.name().to_string(),
-        json: a.json,
+        precision: a.kernel.precision,
+        json: a.output.json,
         specimen: spec.to_text(),
         checkpoint_every: a.control.checkpoint_every,
     };
     // Every value's test is built before the folder appears, so that what a test refuses (a
     // specimen of the wrong shape, a world beyond the memory) is refused before any output.
     for m in &job.models {
-        match job.precision.as_str() {
-            "f32" => drop(Test::<f32>::new(&spec, m, &job.cfg, job.controls)?),
-            _ => drop(Test::<f64>::new(&spec, m, &job.cfg, job.controls)?),
+        match job.precision {
+            Precision::F32 => drop(Test::<f32>::new(&spec, m, &job.cfg, job.controls)?),
+            Precision::F64 => drop(Test::<f64>::new(&spec, m, &job.cfg, job.controls)?),
         }
     }
     create_dir(&dir)?;
@@ -314,9 +317,9 @@ fn execute(dir: &Path, job: &Job, spec: &Specimen, fresh: bool) -> Result<()> {
     let outcomes: Vec<Outcome> = pool.install(|| {
         (0..job.values.len())
             .into_par_iter()
-            .map(|k| match job.precision.as_str() {
-                "f32" => value::<f32>(dir, job, spec, k, fresh),
-                _ => value::<f64>(dir, job, spec, k, fresh),
+            .map(|k| match job.precision {
+                Precision::F32 => value::<f32>(dir, job, spec, k, fresh),
+                Precision::F64 => value::<f64>(dir, job, spec, k, fresh),
             })
             .collect::<Result<Vec<_>>>()
     })?;

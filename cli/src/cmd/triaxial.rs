@@ -5,29 +5,27 @@
 //! `--checkpoint-every` steps and on Ctrl-C. A resumed run continues from the checkpoint's
 //! exact step and writes the same bytes as a run never stopped, `wall_seconds` apart.
 
-use crate::args::{output_dir, ControlArgs, ModelArgs, RunArgs, SpecimenArgs};
+use crate::args::{
+    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
+};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
     cycles, summarise, Controls, Cycles, DriverState, Event, Loading, Test, TriaxialConfig,
-    TriaxialResult, DEFAULT_LOADING, MAX_CYCLES,
+    TriaxialResult, DEFAULT_LOADING, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE, MAX_CYCLES,
 };
+use crate::lab::Precision;
 use crate::model::Model;
+use crate::output::summary::{CompressionSummary, CycleRecord, RunFacts, RunRecord};
 use crate::output::{atomic, csv};
+use crate::run::{LabJob, Run};
 use crate::specimen::Specimen;
-use dem_core::law::effects::{EffectSet, WithLaw};
+use crate::state::Saved;
+use dem_core::law::effects::EffectSet;
 use dem_core::Real;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
-
-/// Default axial strain rate, 1/s: quasi-static at the default resolution, since halving it
-/// to 0.0625/s changed the UCS by -0.5 % (docs/triaxial.md; 0.25 -> 0.125 had changed it by
-/// -2.7 % before calibration). In the calibrated 2 MPa triaxial, 0.25 -> 0.125 changes the
-/// peak by -1.2 %, which is what a user trading accuracy for a 2x faster run gives up.
-pub const DEFAULT_STRAIN_RATE: f64 = 0.125;
-/// Default largest axial strain.
-pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
 
 /// Flags of a compression test.
 #[derive(clap::Args, Debug, Clone)]
@@ -49,12 +47,9 @@ pub struct TestArgs {
     /// Axial strain between curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
-    /// Output folder (default: a new folder named after the test).
-    #[arg(long, value_name = "DIR")]
-    pub out: Option<PathBuf>,
-    /// Print summary.json on stdout instead of the human summary.
-    #[arg(long)]
-    pub json: bool,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// Particle snapshots (VTK .vtp with a .pvd series) over the loading.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub snapshots: usize,
@@ -73,9 +68,12 @@ pub struct TestArgs {
     /// The material.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Precision, threads, seed.
+    /// Threads, seed.
     #[command(flatten)]
     pub run: RunArgs,
+    /// Precision of the kernel.
+    #[command(flatten)]
+    pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed.
     #[command(flatten)]
     pub specimen: SpecimenArgs,
@@ -178,148 +176,6 @@ pub struct TriaxialArgs {
     pub test: TestArgs,
 }
 
-/// `summary.json`.
-#[derive(Serialize)]
-pub struct Summary {
-    /// `triaxial` or `uniaxial`.
-    pub test: String,
-    /// Confining stress, MPa.
-    pub confining_mpa: f64,
-    /// Peak deviatoric stress, MPa.
-    pub peak_deviatoric_mpa: f64,
-    /// Axial strain at peak.
-    pub axial_strain_at_peak: f64,
-    /// Secant modulus at 50 % of peak, MPa.
-    pub youngs_modulus_mpa: f64,
-    /// Poisson's ratio at the same point.
-    pub poisson_ratio: f64,
-    /// Residual deviatoric stress, MPa.
-    pub residual_deviatoric_mpa: f64,
-    /// Axial strain rate, 1/s (the quasi-static one, for an adaptive loading).
-    pub strain_rate_per_s: f64,
-    /// `adaptive` for an adaptive loading; absent at a fixed rate (whose summaries keep the
-    /// bytes they had before there was a choice).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub loading: Option<&'static str>,
-    /// The unload-reload cycles (`--cycle`), in order; absent without them.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub cycles: Vec<CycleRecord>,
-    /// The run's bookkeeping and model.
-    #[serde(flatten)]
-    pub run: RunRecord,
-}
-
-/// One unload-reload cycle in `summary.json`.
-#[derive(Serialize)]
-pub struct CycleRecord {
-    /// Axial strain where the unloading began.
-    pub start_axial_strain: f64,
-    /// Deviatoric stress there, MPa.
-    pub start_deviatoric_mpa: f64,
-    /// Axial strain where the unloading ended.
-    pub end_axial_strain: f64,
-    /// Deviatoric stress there, MPa.
-    pub end_deviatoric_mpa: f64,
-    /// Secant modulus of the unloading branch, MPa: below the first cycle's by the damage done.
-    pub unloading_modulus_mpa: f64,
-    /// Deviatoric stress when the reloading is back at the start strain, MPa.
-    pub return_deviatoric_mpa: f64,
-}
-
-/// What every lab test's `summary.json` records about its run: size, steps, how it ended,
-/// where, and the whole model.
-#[derive(Serialize)]
-pub struct RunRecord {
-    /// Disks.
-    pub particles: usize,
-    /// Bonds installed.
-    pub bonds: usize,
-    /// Steps.
-    pub steps: u64,
-    /// Time step, s.
-    pub dt_s: f64,
-    /// Why the run stopped.
-    pub stop_reason: String,
-    /// Whether the run went to its end: false for a run interrupted or stopped as unstable,
-    /// whose curve then ends where `status` says.
-    pub complete: bool,
-    /// `complete`, or where and why the outputs end and what to do.
-    pub status: String,
-    /// Wall-clock seconds of the run (genesis included when it packed its own specimen).
-    pub wall_seconds: f64,
-    /// `f32` or `f64`.
-    pub precision: String,
-    /// Threads.
-    pub threads: usize,
-    /// Packing seed.
-    pub seed: u64,
-    /// Specimen porosity.
-    pub porosity: f64,
-    /// Bulk density of the specimen, kg/m3.
-    pub bulk_density_kg_m3: f64,
-    /// Every model parameter, in interface units, plus the effects.
-    pub model: ModelBlock,
-}
-
-/// How a run went, for [`RunRecord::new`].
-pub struct RunFacts<'a> {
-    /// Disks.
-    pub particles: usize,
-    /// Bonds installed.
-    pub bonds: usize,
-    /// Steps.
-    pub steps: u64,
-    /// Time step, s.
-    pub dt: f64,
-    /// Why the run stopped.
-    pub stop_reason: &'a str,
-    /// How the run ended.
-    pub outcome: &'a Result<()>,
-    /// Wall-clock seconds.
-    pub wall_seconds: f64,
-}
-
-impl RunRecord {
-    /// The record of a run of `model` on `spec` in `precision` with `threads` and `seed`.
-    pub fn new(
-        facts: RunFacts,
-        spec: &Specimen,
-        model: &Model,
-        precision: &str,
-        threads: usize,
-        seed: u64,
-    ) -> Self {
-        let (complete, status) = match facts.outcome {
-            Ok(()) => (true, "complete".to_string()),
-            Err(e) => (false, e.to_string()),
-        };
-        RunRecord {
-            particles: facts.particles,
-            bonds: facts.bonds,
-            steps: facts.steps,
-            dt_s: facts.dt,
-            stop_reason: facts.stop_reason.to_string(),
-            complete,
-            status,
-            wall_seconds: facts.wall_seconds,
-            precision: precision.to_string(),
-            threads,
-            seed,
-            porosity: spec.porosity,
-            bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
-            model: ModelBlock { params: *model },
-        }
-    }
-}
-
-/// The `model` block: every parameter (MPa, degrees, kg/m3) and the active effects.
-#[derive(Serialize)]
-pub struct ModelBlock {
-    /// Parameters, and `active_effects` (name -> value of each effect that is on).
-    #[serde(flatten)]
-    pub params: Model,
-}
-
 /// Everything a run needs, saved in its checkpoints so that `resume` needs nothing else.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Job {
@@ -330,8 +186,7 @@ struct Job {
     cfg: TriaxialConfig,
     controls: Controls,
     json: bool,
-    /// `f32` or `f64`.
-    precision: String,
+    precision: Precision,
     model: Model,
     /// The specimen file's text (exact: it round-trips bit for bit).
     specimen: String,
@@ -370,7 +225,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
     } else {
         format!("triaxial-{confining}MPa")
     };
-    let dir = output_dir(a.out.as_ref(), &label)?;
+    let dir = output_dir(a.output.out.as_ref(), &label)?;
     let (spec, packed) = a.specimen.obtain(&model, &a.run)?;
     let job = Job {
         name: name.to_string(),
@@ -392,135 +247,95 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             stop_at_peak: a.stop_at_peak,
             ..Controls::default()
         },
-        json: a.json,
-        precision: a.run.precision.name().to_string(),
+        json: a.output.json,
+        precision: a.kernel.precision,
         model,
         specimen: spec.to_text(),
         packed,
         checkpoint_every: a.control.checkpoint_every,
         elapsed_s: 0.0,
     };
-    execute(&dir, job, spec, None, started)
+    crate::run::execute(&dir, job, spec, None, started)
 }
 
 /// Continues the run checkpointed in `dir` (called by `dem-cli resume`).
 pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
-    let started = Instant::now();
-    let job: Job = checkpoint::decode(&c.config, "configuration")?;
-    let st: DriverState = checkpoint::decode(&c.driver, "driver state")?;
-    let spec = Specimen::parse(&job.specimen, "the checkpoint's specimen")?;
-    execute(dir, job, spec, Some((c.world, st)), started)
+    crate::run::resume::<Job>(dir, c)
 }
 
-fn execute(
-    dir: &Path,
-    job: Job,
-    spec: Specimen,
-    from: Option<(Vec<u8>, DriverState)>,
-    started: Instant,
-) -> Result<()> {
-    let threads = job.cfg.threads;
-    let pool = crate::args::thread_pool(threads)?;
-    let go = Drive {
-        dir,
-        job: &job,
-        spec: &spec,
-        from,
-        started,
-    };
-    pool.install(|| crate::lab::with_law(&job.precision, &job.model.effects, go))
-}
-
-/// A run waiting for its precision and its law's effect type (chosen once, by
-/// [`crate::lab::with_law`]).
-struct Drive<'a> {
-    dir: &'a Path,
-    job: &'a Job,
-    spec: &'a Specimen,
-    from: Option<(Vec<u8>, DriverState)>,
-    started: Instant,
-}
-
-impl<R: Real> WithLaw<R> for Drive<'_> {
-    type Out = Result<()>;
-    fn run<E: EffectSet<R>>(self) -> Result<()> {
-        drive::<R, E>(self.dir, self.job, self.spec, self.from, self.started)
+impl LabJob for Job {
+    fn command(&self) -> &str {
+        &self.name
     }
-}
+    fn precision(&self) -> Precision {
+        self.precision
+    }
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn threads(&self) -> usize {
+        self.cfg.threads
+    }
+    fn specimen(&self) -> (&str, bool) {
+        (&self.specimen, self.packed)
+    }
+    fn checkpoint_every(&self) -> u64 {
+        self.checkpoint_every
+    }
+    fn elapsed_s(&self) -> f64 {
+        self.elapsed_s
+    }
+    fn set_elapsed_s(&mut self, s: f64) {
+        self.elapsed_s = s;
+    }
 
-/// Writes a checkpoint of `t` into `dir`.
-fn save<R: Real, E: EffectSet<R>>(
-    dir: &Path,
-    job: &Job,
-    t: &Test<R, E>,
-    started: Instant,
-) -> Result<()> {
-    let mut job = job.clone();
-    job.elapsed_s += started.elapsed().as_secs_f64();
-    checkpoint::write(
-        dir,
-        &Checkpoint {
-            command: job.name.clone(),
-            step: t.steps(),
-            config: checkpoint::encode(&job)?,
-            world: checkpoint::world_bytes(t.world())?,
-            driver: checkpoint::encode(t.state())?,
-        },
-    )
-}
-
-fn drive<R: Real, E: EffectSet<R>>(
-    dir: &Path,
-    job: &Job,
-    spec: &Specimen,
-    from: Option<(Vec<u8>, DriverState)>,
-    started: Instant,
-) -> Result<()> {
-    let fresh = from.is_none();
-    let mut t = match from {
-        None => Test::<R, E>::new(spec, &job.model, &job.cfg, job.controls)?,
-        Some((world, st)) => {
-            Test::<R, E>::resume(spec, &job.model, &job.cfg, job.controls, &world, st)?
-        }
-    };
-    let resumed = (!fresh).then(|| (job.name.as_str(), t.steps()));
-    let packed = job.packed.then_some(job.specimen.as_str());
-    checkpoint::begin(dir, resumed, packed, || save(dir, job, &t, started))?;
-    let bar = crate::progress::bar(job.cfg.max_strain, "axial strain");
-    let mut failed: Option<CliError> = None;
-    let mut events = |e: Event| match e {
-        Event::Point(e, _, q) => crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6)),
-        Event::Snapshot(k, s) => {
-            if let Err(e) = super::figures::snapshot(dir, k, &s) {
-                failed.get_or_insert(e);
+    fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Job>, from: Option<Saved>) -> Result<()> {
+        let (dir, job, spec) = (run.dir, run.job, run.spec);
+        let fresh = from.is_none();
+        let mut t = match from {
+            None => Test::<R, E>::new(spec, &job.model, &job.cfg, job.controls)?,
+            Some(s) => {
+                let st: DriverState = checkpoint::decode(&s.driver, "driver state")?;
+                Test::<R, E>::resume(spec, &job.model, &job.cfg, job.controls, &s.world, st)?
             }
+        };
+        run.open(&t, fresh)?;
+        let bar = crate::progress::bar(job.cfg.max_strain, "axial strain");
+        let mut failed: Option<CliError> = None;
+        let mut events = |e: Event| match e {
+            Event::Point(e, _, q) => {
+                crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6))
+            }
+            Event::Snapshot(k, s) => {
+                if let Err(e) = super::figures::snapshot(dir, k, &s) {
+                    failed.get_or_insert(e);
+                }
+            }
+        };
+        let outcome = run.advance(&mut t, &mut events)?;
+        if let Some(e) = failed {
+            return Err(e);
         }
-    };
-    let outcome = checkpoint::run_loop(&mut t, dir, job.checkpoint_every, &mut events, |t| {
-        save(dir, job, t, started)
-    })?;
-    if let Some(e) = failed {
-        return Err(e);
+        bar.finish_and_clear();
+        let wall = run.wall_seconds();
+        let result = t.result();
+        let summary = summary(job, spec, &result, wall, &outcome);
+        write_outputs(
+            dir,
+            &job.label,
+            &job.name,
+            job.confining_mpa,
+            &result,
+            &summary,
+            None,
+        )?;
+        if !t.snapshot_times().is_empty() {
+            super::figures::series(dir, t.snapshot_times())?;
+        }
+        checkpoint::finish(dir, &outcome)?;
+        outcome?;
+        print_summary(dir, job, &summary)
     }
-    bar.finish_and_clear();
-    let wall = job.elapsed_s + started.elapsed().as_secs_f64();
-    let result = t.result();
-    let summary = summary(job, spec, &result, wall, &outcome);
-    write_outputs(
-        dir,
-        &job.label,
-        &job.name,
-        job.confining_mpa,
-        &result,
-        &summary,
-        None,
-    )?;
-    if !t.snapshot_times().is_empty() {
-        super::figures::series(dir, t.snapshot_times())?;
-    }
-    checkpoint::finish(dir, &outcome)?;
-    outcome?;
-    print_summary(dir, job, &summary)
 }
 
 fn summary(
@@ -529,7 +344,7 @@ fn summary(
     result: &TriaxialResult,
     wall_seconds: f64,
     outcome: &Result<()>,
-) -> Summary {
+) -> CompressionSummary {
     let s = summarise(&result.curve);
     let facts = RunFacts {
         particles: result.particles,
@@ -540,7 +355,7 @@ fn summary(
         outcome,
         wall_seconds,
     };
-    Summary {
+    CompressionSummary {
         test: job.name.clone(),
         confining_mpa: job.confining_mpa,
         peak_deviatoric_mpa: s.peak_q / 1e6,
@@ -566,14 +381,14 @@ fn summary(
             facts,
             spec,
             &job.model,
-            &job.precision,
+            job.precision,
             job.cfg.threads,
             job.cfg.seed,
         ),
     }
 }
 
-fn print_summary(dir: &Path, job: &Job, summary: &Summary) -> Result<()> {
+fn print_summary(dir: &Path, job: &Job, summary: &CompressionSummary) -> Result<()> {
     let json = serde_json::to_string_pretty(summary).map_err(|e| CliError::Other(e.to_string()))?;
     let (name, confining) = (&job.name, job.confining_mpa);
     if job.json {
@@ -623,7 +438,7 @@ fn write_outputs(
     kind: &str,
     confining: f64,
     r: &TriaxialResult,
-    summary: &Summary,
+    summary: &CompressionSummary,
     packed: Option<&Specimen>,
 ) -> Result<()> {
     if let Some(spec) = packed {

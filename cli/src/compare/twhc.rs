@@ -12,11 +12,10 @@
 
 use super::campaign::{Measured, TwhcTest};
 use super::{interpolate, Pair, RunSettings};
-use crate::args::{RunArgs, SpecimenArgs};
-use crate::cmd::twhc::{DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE};
+use crate::args::{PackingArgs, RunArgs, SpecimenArgs};
 use crate::error::{CliError, Result};
 use crate::lab::twhc::{annulus_from_block, fit_line, mean_diameter, run_annulus};
-use crate::lab::twhc::{TwhcConfig, TwhcPoint};
+use crate::lab::twhc::{TwhcConfig, TwhcPoint, DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE};
 use crate::lab::twhc::{FAILURE_FACTOR, MIN_HOLE_DIAMETERS};
 use crate::model::Model;
 use crate::specimen::{Shape, Specimen};
@@ -203,7 +202,7 @@ pub fn check_flags(measured: &[Measured], args: &SpecimenArgs) -> Result<()> {
     }
     for m in measured {
         if let Measured::Twhc(t) = m {
-            super::check_twhc(t, args.rmin, args.rratio)?;
+            super::check_twhc(t, args.packing.rmin, args.packing.rratio)?;
         }
     }
     Ok(())
@@ -257,8 +256,11 @@ pub fn annuli(
             .collect();
     }
     let block = SpecimenArgs {
-        width: OUTER_MM,
-        height: OUTER_MM,
+        packing: PackingArgs {
+            width: OUTER_MM,
+            height: OUTER_MM,
+            ..args.packing.clone()
+        },
         ..args.clone()
     };
     (0..replicas)
@@ -296,7 +298,7 @@ pub fn run(
         seed: s.seed,
         dt_safety: dem_core::integrate::DEFAULT_SAFETY,
     };
-    let r = run_annulus(annulus, model, &cfg, s.precision.name())?;
+    let r = run_annulus(annulus, model, &cfg, s.precision)?;
     Ok(r.curve)
 }
 

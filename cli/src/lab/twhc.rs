@@ -18,10 +18,9 @@
 //! depth (docs/twhc.md gives the criterion).
 
 use super::triaxial::{self, CurvePoint, TriaxialConfig};
-use super::{build_world, set_time_step_with, LabWorld, CHECK_EVERY, CONTACTS_PER_DISK};
+use super::{build_world, set_time_step_with, LabWorld, Precision, CHECK_EVERY, CONTACTS_PER_DISK};
 use crate::error::{CliError, Result};
-use crate::genesis::BOND_GAP;
-use crate::model::Model;
+use crate::model::{Model, BOND_GAP};
 use crate::specimen::{Shape, Specimen};
 use dem_core::law::effects::{Effect, EffectSet};
 use dem_core::measure;
@@ -45,6 +44,12 @@ pub const POST_FAILURE: f64 = 1.2;
 pub const DEPTH_WINDOW_DEG: f64 = 30.0;
 /// Fewest mean disk diameters a borehole's diameter must span for its lining to be a wall.
 pub const MIN_HOLE_DIAMETERS: f64 = 4.0;
+/// Default rate of the external pressure, MPa/s: quasi-static at `--rmin 1` (docs/twhc.md:
+/// 25 -> 12.5 -> 6.25 MPa/s changed the elastic convergence by +0.1 % and +0.1 %, the failure
+/// pressure by -29 % and then 0 %: the damage before failure needs the time).
+pub const DEFAULT_PRESSURE_RATE: f64 = 12.5;
+/// Default pressure between curve points, MPa.
+pub const DEFAULT_OUTPUT_EVERY: f64 = 0.25;
 
 // ---------------------------------------------------------------------------------------
 // Specimens
@@ -846,7 +851,7 @@ fn restored_world<R: Real, E: EffectSet<R>>(
     let wc = WorldConfig::new(R::of(1e-9), R::ZERO);
     let mut w = LabWorld::<R, E>::new(wc, model.law::<R, E>(), n, CONTACTS_PER_DISK * n)?;
     w.parallel = threads > 1;
-    crate::checkpoint::restore_world(&mut w, world)?;
+    crate::state::restore_world(&mut w, world)?;
     if w.disks().len() != n || w.walls().len() != walls {
         return Err(CliError::Input(format!(
             "checkpoint world holds {} disks and {} walls, the specimen {n} disks and {walls} walls",
@@ -971,11 +976,6 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
     /// The world.
     pub fn world(&self) -> &LabWorld<R, E> {
         &self.w
-    }
-
-    /// The driver's state (for checkpoints).
-    pub fn state(&self) -> &AnnulusState {
-        &self.st
     }
 
     /// The time step, s.
@@ -1147,12 +1147,12 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
 }
 
 /// Runs a TWHC test on an annulus to its end, quietly and on the calling thread (comparisons
-/// run many at once), in the precision named `precision` with the model's effects.
+/// run many at once), in `precision` with the model's effects.
 pub fn run_annulus(
     spec: &Specimen,
     model: &Model,
     cfg: &TwhcConfig,
-    precision: &str,
+    precision: Precision,
 ) -> Result<TwhcResult> {
     struct Go<'a> {
         spec: &'a Specimen,
@@ -1181,6 +1181,35 @@ pub fn run_annulus(
 pub struct PlateState {
     test: triaxial::DriverState,
     observer: Observer,
+}
+
+/// [`PlateState`] borrowed from a running plate: the same fields in the same order, so its
+/// bytes decode as a `PlateState`, without copying the curve to save it.
+#[derive(Serialize)]
+struct PlateStateView<'a> {
+    test: &'a triaxial::DriverState,
+    observer: &'a Observer,
+}
+
+impl<R: Real, E: EffectSet<R>> crate::state::Checkpointed for Plate<R, E> {
+    fn world_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::world_bytes(self.t.world())
+    }
+    fn driver_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::encode(&PlateStateView {
+            test: self.t.state(),
+            observer: &self.observer,
+        })
+    }
+}
+
+impl<R: Real, E: EffectSet<R>> crate::state::Checkpointed for Annulus<R, E> {
+    fn world_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::world_bytes(&self.w)
+    }
+    fn driver_bytes(&self) -> Result<Vec<u8>> {
+        crate::state::encode(&self.st)
+    }
 }
 
 /// The biaxial test of a plate with a central hole, watched by the TWHC observer.
@@ -1240,14 +1269,6 @@ impl<R: Real, E: EffectSet<R>> Plate<R, E> {
     /// The world.
     pub fn world(&self) -> &LabWorld<R, E> {
         self.t.world()
-    }
-
-    /// The state to checkpoint.
-    pub fn state(&self) -> PlateState {
-        PlateState {
-            test: self.t.state().clone(),
-            observer: self.observer.clone(),
-        }
     }
 
     fn sigma1(&self) -> f64 {
