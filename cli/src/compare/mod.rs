@@ -617,6 +617,21 @@ pub fn build_report(
     Ok((report::assemble(tests, settings), svgs))
 }
 
+/// A curve point at axial strain `e`, deviatoric stress `q` (Pa) and lateral strain `lat`,
+/// under 1 MPa confining: the unit tests' hand-made curves (compare's and diagnose's).
+#[cfg(test)]
+pub(crate) fn test_point(e: f64, q: f64, lat: f64) -> CurvePoint {
+    CurvePoint {
+        axial_strain: e,
+        lateral_strain: lat,
+        volumetric_strain: 1.0 - (1.0 - e) * (1.0 - lat),
+        sigma1: q + 1e6,
+        sigma3: 1e6,
+        broken_tension: 0,
+        broken_shear: 0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -646,17 +661,7 @@ mod tests {
         assert_eq!(interpolate(&x, &y, 3.0), 30.0);
     }
 
-    fn point(e: f64, q: f64, lat: f64) -> CurvePoint {
-        CurvePoint {
-            axial_strain: e,
-            lateral_strain: lat,
-            volumetric_strain: 1.0 - (1.0 - e) * (1.0 - lat),
-            sigma1: q + 1e6,
-            sigma3: 1e6,
-            broken_tension: 0,
-            broken_shear: 0,
-        }
-    }
+    use super::test_point as point;
 
     #[test]
     fn the_mean_of_two_linear_curves_sampled_apart_is_their_midline() {

@@ -137,17 +137,7 @@ mod tests {
     use super::*;
     use crate::compare::campaign::{Kind, Origin};
 
-    fn point(e: f64, q: f64, lat: f64) -> CurvePoint {
-        CurvePoint {
-            axial_strain: e,
-            lateral_strain: lat,
-            volumetric_strain: 1.0 - (1.0 - e) * (1.0 - lat),
-            sigma1: q + 1e6,
-            sigma3: 1e6,
-            broken_tension: 0,
-            broken_shear: 0,
-        }
-    }
+    use crate::compare::test_point as point;
 
     fn measured(n: usize, lat: bool) -> (CurveTest, Vec<CurvePoint>) {
         // A rise to a peak at 60 % of the range, then a fall to 40 % of it.
