@@ -7,7 +7,9 @@ mod common;
 use common::{bin, coarse_specimen, ok, scratch};
 use std::time::Instant;
 
-const INTERVAL_S: f64 = 0.2;
+// Short against the run: at the default rate the coarse UCS test can finish in under a second
+// on an idle machine (0.86 s in CI), which left fewer than five intervals of 0.2 s to count.
+const INTERVAL_S: f64 = 0.05;
 
 /// Runs a coarse UCS test with stderr piped; returns its progress lines, its curve.csv and
 /// the seconds it took.
@@ -19,6 +21,8 @@ fn run(quiet: bool, name: &str) -> (Vec<String>, Vec<u8>, f64) {
         "uniaxial",
         "--max-strain",
         "0.02",
+        "--strain-rate",
+        "0.0625",
         "--threads",
         "1",
         "--specimen",
