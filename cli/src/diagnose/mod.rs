@@ -13,13 +13,20 @@
 //! separate what is left undecided; [`report`] is the typed diagnose.json. [`curve`]
 //! keeps the pointwise curve score that the baseline's calibration minimises.
 
+pub mod analysis;
+pub mod conclusion;
 pub mod curve;
 pub mod decision;
+pub mod evaluator;
 pub mod features;
+pub mod grid;
+pub mod job;
 pub mod lab;
+pub mod next_runs;
 pub mod next_test;
 pub mod noise;
 pub mod report;
+pub mod runs;
 pub mod signatures;
 
 pub use curve::{assess, reduction, rms, score, Score};
