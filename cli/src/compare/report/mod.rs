@@ -1,14 +1,17 @@
-//! The comparison report: its JSON form, the table on stdout, `report.html` and one SVG per
-//! test overlaying model and measurement, the stages shaded, so a reader sees where the model
-//! fails.
+//! The comparison report: its JSON form, the table on stdout, `report.html` (its template in
+//! `html.rs`) and one SVG per test overlaying model and measurement, the stages shaded, so a
+//! reader sees where the model fails.
 
 use super::campaign::{CurveTest, Measured, Property, ScalarTest, TwhcTest};
 use super::twhc::TwhcComparison;
 use super::{CurveComparison, Pair, STAGES};
 use crate::lab::triaxial::CurvePoint;
 use crate::output::plot;
-use crate::output::xml::push_escaped;
 use serde::Serialize;
+
+mod html;
+
+pub use html::html;
 
 /// Per-stage values, one field per stage name.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
@@ -632,103 +635,6 @@ pub fn twhc_svg(t: &TwhcTest, c: &TwhcComparison, pressure: &[f64], conv: &[f64]
     })
 }
 
-fn esc(s: &mut String, t: &str) {
-    push_escaped(s, t);
-}
-
-/// `report.html`: the table with the worst cell marked, then each test's plot.
-pub fn html(r: &Report, measured: &[Measured]) -> String {
-    let mut s = String::from(
-        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>dem compare</title>\n<style>\
-         body{font-family:sans-serif;margin:2em}table{border-collapse:collapse}\
-         td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}\
-         td.worst{background:#f4b6b6;font-weight:bold}img{max-width:100%}</style></head><body>\n\
-         <h1>Model against measurement</h1>\n",
-    );
-    s.push_str(&format!(
-        "<p>Overall error <b>{:.4}</b> (RMS over the tests of each test's RMS q difference \
-         divided by its measured peak). Worst: test <b>",
-        r.overall_error
-    ));
-    esc(&mut s, &r.worst.test);
-    s.push_str("</b>, stage <b>");
-    esc(&mut s, &r.worst.stage);
-    s.push_str(&format!("</b> ({:.4}).</p>\n", r.worst.error));
-    s.push_str("<table><tr><th>test</th><th>kind</th><th>confining MPa</th><th>error</th>");
-    for st in STAGES {
-        s.push_str(&format!("<th>{st}</th>"));
-    }
-    s.push_str("<th>peak q %</th><th>strain at peak %</th><th>E %</th></tr>\n");
-    for t in &r.tests {
-        s.push_str("<tr><td>");
-        esc(&mut s, &t.test);
-        s.push_str(&format!(
-            "</td><td>{}</td><td>{}</td><td>{:.4}</td>",
-            t.kind, t.confining_mpa, t.error
-        ));
-        for (k, e) in stage_array(&t.stages).iter().enumerate() {
-            let worst = t.test == r.worst.test && STAGES[k] == r.worst.stage;
-            s.push_str(&format!(
-                "<td{}>{}</td>",
-                if worst { " class=\"worst\"" } else { "" },
-                e.map_or("-".into(), |e| format!("{e:.4}"))
-            ));
-        }
-        s.push_str(&format!(
-            "<td>{}</td><td>{}</td><td>{}</td></tr>\n",
-            pct(t.peak_strength_error_pct),
-            pct(t.peak_strain_error_pct),
-            pct(t.modulus_error_pct)
-        ));
-    }
-    s.push_str("</table>\n");
-    for (t, m) in r.tests.iter().zip(measured) {
-        s.push_str("<h2>");
-        esc(&mut s, &t.test);
-        s.push_str("</h2>\n<p>");
-        esc(&mut s, &format!("from {}", t.source));
-        if let Measured::Curve(c) = m {
-            s.push_str(&format!(
-                "; {} points on the loading envelope, {} left out as unload-reload",
-                c.strain.len(),
-                c.off_envelope
-            ));
-        }
-        s.push_str("</p>\n");
-        if !t.properties.is_empty() {
-            s.push_str("<table><tr><th>property</th><th>measured</th><th>model</th><th>error %</th></tr>\n");
-            for p in &t.properties {
-                s.push_str(&format!(
-                    "<tr><td>{}</td><td>{}</td><td>{:.4}</td><td>{}</td></tr>\n",
-                    p.property,
-                    p.measured,
-                    p.model,
-                    pct(p.error_pct)
-                ));
-            }
-            s.push_str("</table>\n");
-        }
-        if let Some(p) = &t.plot {
-            s.push_str("<p><img src=\"");
-            esc(&mut s, p);
-            s.push_str("\" alt=\"model and measurement\"></p>\n");
-        }
-    }
-    s.push_str("<h2>Notes</h2>\n<ul>\n");
-    for n in &r.notes {
-        s.push_str("<li>");
-        esc(&mut s, n);
-        s.push_str("</li>\n");
-    }
-    s.push_str("</ul>\n<p>Settings and model:</p>\n<pre>");
-    esc(
-        &mut s,
-        &serde_json::to_string_pretty(&r.settings).unwrap_or_default(),
-    );
-    s.push_str("</pre>\n</body></html>\n");
-    s
-}
-
 /// Writes a report folder: the plots, `report.json` and `report.html`, each atomically; the
 /// folder is made here, after the runs. Returns the JSON text.
 pub fn write_folder(
@@ -745,6 +651,6 @@ pub fn write_folder(
         atomic::write(&dir.join(name), svg.as_bytes())?;
     }
     atomic::write(&dir.join("report.json"), format!("{json}\n").as_bytes())?;
-    atomic::write(&dir.join("report.html"), html(rep, measured).as_bytes())?;
+    atomic::write(&dir.join("report.html"), html(rep, measured)?.as_bytes())?;
     Ok(json)
 }
