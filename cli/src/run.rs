@@ -3,6 +3,7 @@
 //! checkpoints, the wall-clock time kept across resumes. What differs (building the driver,
 //! the progress bar, the outputs) is the command's [`LabJob::drive`].
 
+use crate::args::{ControlArgs, PrecisionArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::Result;
 use crate::lab::Precision;
@@ -12,7 +13,7 @@ use crate::state::{Checkpointed, Saved, Stepper};
 use dem_core::law::effects::{EffectSet, WithLaw};
 use dem_core::Real;
 use serde::de::DeserializeOwned;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
@@ -21,23 +22,82 @@ use std::time::Instant;
 pub trait LabJob: Serialize + DeserializeOwned + Clone + Sync {
     /// The subcommand, which `resume` dispatches on.
     fn command(&self) -> &str;
-    /// The kernel's precision.
-    fn precision(&self) -> Precision;
-    /// The material (and the effects, which pick the law's type).
-    fn model(&self) -> &Model;
     /// Threads of the run's force evaluation.
     fn threads(&self) -> usize;
-    /// The specimen file's text, and whether the run packed it (then saved in its folder).
-    fn specimen(&self) -> (&str, bool);
-    /// Steps between checkpoints (0: only at the start and on Ctrl-C).
-    fn checkpoint_every(&self) -> u64;
-    /// Wall-clock seconds spent before the last checkpoint (runs and resumes added up).
-    fn elapsed_s(&self) -> f64;
-    /// Sets them, in the configuration a checkpoint saves.
-    fn set_elapsed_s(&mut self, s: f64);
+    /// What every lab run's configuration holds: precision, model, specimen, checkpoints.
+    fn setup(&self) -> &RunSetup;
+    /// The same, for the time kept across resumes.
+    fn setup_mut(&mut self) -> &mut RunSetup;
     /// Builds the driver (or resumes it from `from`) in precision `R` with effect `E`, steps it
     /// with [`Run::open`] and [`Run::advance`], and writes the outputs.
     fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Self>, from: Option<Saved>) -> Result<()>;
+
+    /// The kernel's precision.
+    fn precision(&self) -> Precision {
+        self.setup().precision
+    }
+    /// The material (and the effects, which pick the law's type).
+    fn model(&self) -> &Model {
+        &self.setup().model
+    }
+    /// The specimen file's text, and whether the run packed it (then saved in its folder).
+    fn specimen(&self) -> (&str, bool) {
+        let s = self.setup();
+        (&s.specimen, s.packed)
+    }
+    /// Steps between checkpoints (0: only at the start and on Ctrl-C).
+    fn checkpoint_every(&self) -> u64 {
+        self.setup().checkpoint_every
+    }
+    /// Wall-clock seconds spent before the last checkpoint (runs and resumes added up).
+    fn elapsed_s(&self) -> f64 {
+        self.setup().elapsed_s
+    }
+    /// Sets them, in the configuration a checkpoint saves.
+    fn set_elapsed_s(&mut self, s: f64) {
+        self.setup_mut().elapsed_s = s;
+    }
+}
+
+/// The end of every lab command's checkpointed configuration, shared by triaxial, uniaxial and
+/// twhc. Its fields are the ones each command's configuration ended with, in the same order,
+/// so a checkpoint's bytes are unchanged: postcard writes a nested struct as its fields in a
+/// row.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct RunSetup {
+    /// The kernel's precision.
+    pub precision: Precision,
+    /// The material and its effects.
+    pub model: Model,
+    /// The specimen file's text (exact: it round-trips bit for bit).
+    pub specimen: String,
+    /// Whether the run packed the specimen (then saved in its folder).
+    pub packed: bool,
+    /// Steps between checkpoints (0: only at the start and on Ctrl-C).
+    pub checkpoint_every: u64,
+    /// Wall-clock seconds spent before the last checkpoint (runs and resumes added up).
+    pub elapsed_s: f64,
+}
+
+impl RunSetup {
+    /// A run's setup at its start, from the flag groups every lab command has: no time spent
+    /// yet.
+    pub fn start(
+        kernel: &PrecisionArgs,
+        control: &ControlArgs,
+        model: Model,
+        spec: &Specimen,
+        packed: bool,
+    ) -> Self {
+        RunSetup {
+            precision: kernel.precision,
+            model,
+            specimen: spec.to_text(),
+            packed,
+            checkpoint_every: control.checkpoint_every,
+            elapsed_s: 0.0,
+        }
+    }
 }
 
 /// One stint of a run: its folder, configuration, specimen and when the stint started.

@@ -14,11 +14,9 @@ use crate::lab::triaxial::{
     cycles, summarise, Controls, Cycles, DriverState, Event, Loading, Test, TriaxialConfig,
     TriaxialResult, DEFAULT_LOADING, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE, MAX_CYCLES,
 };
-use crate::lab::Precision;
-use crate::model::Model;
 use crate::output::summary::{CompressionSummary, CycleRecord, RunFacts, RunRecord};
 use crate::output::{atomic, csv};
-use crate::run::{LabJob, Run};
+use crate::run::{LabJob, Run, RunSetup};
 use crate::specimen::Specimen;
 use crate::state::Saved;
 use dem_core::law::effects::EffectSet;
@@ -186,14 +184,9 @@ struct Job {
     cfg: TriaxialConfig,
     controls: Controls,
     json: bool,
-    precision: Precision,
-    model: Model,
-    /// The specimen file's text (exact: it round-trips bit for bit).
-    specimen: String,
-    packed: bool,
-    checkpoint_every: u64,
-    /// Wall-clock seconds spent before the last checkpoint (runs and resumes added up).
-    elapsed_s: f64,
+    /// Precision, model, specimen and checkpoints, last (the checkpoint's bytes: see
+    /// [`RunSetup`]).
+    setup: RunSetup,
 }
 
 /// Runs a compression test at `confining` MPa; `name` is `triaxial` or `uniaxial`.
@@ -248,12 +241,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             ..Controls::default()
         },
         json: a.output.json,
-        precision: a.kernel.precision,
-        model,
-        specimen: spec.to_text(),
-        packed,
-        checkpoint_every: a.control.checkpoint_every,
-        elapsed_s: 0.0,
+        setup: RunSetup::start(&a.kernel, &a.control, model, &spec, packed),
     };
     crate::run::execute(&dir, job, spec, None, started)
 }
@@ -267,36 +255,24 @@ impl LabJob for Job {
     fn command(&self) -> &str {
         &self.name
     }
-    fn precision(&self) -> Precision {
-        self.precision
-    }
-    fn model(&self) -> &Model {
-        &self.model
-    }
     fn threads(&self) -> usize {
         self.cfg.threads
     }
-    fn specimen(&self) -> (&str, bool) {
-        (&self.specimen, self.packed)
+    fn setup(&self) -> &RunSetup {
+        &self.setup
     }
-    fn checkpoint_every(&self) -> u64 {
-        self.checkpoint_every
-    }
-    fn elapsed_s(&self) -> f64 {
-        self.elapsed_s
-    }
-    fn set_elapsed_s(&mut self, s: f64) {
-        self.elapsed_s = s;
+    fn setup_mut(&mut self) -> &mut RunSetup {
+        &mut self.setup
     }
 
     fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Job>, from: Option<Saved>) -> Result<()> {
         let (dir, job, spec) = (run.dir, run.job, run.spec);
         let fresh = from.is_none();
         let mut t = match from {
-            None => Test::<R, E>::new(spec, &job.model, &job.cfg, job.controls)?,
+            None => Test::<R, E>::new(spec, &job.setup.model, &job.cfg, job.controls)?,
             Some(s) => {
                 let st: DriverState = checkpoint::decode(&s.driver, "driver state")?;
-                Test::<R, E>::resume(spec, &job.model, &job.cfg, job.controls, &s.world, st)?
+                Test::<R, E>::resume(spec, &job.setup.model, &job.cfg, job.controls, &s.world, st)?
             }
         };
         run.open(&t, fresh)?;
@@ -380,8 +356,8 @@ fn summary(
         run: RunRecord::new(
             facts,
             spec,
-            &job.model,
-            job.precision,
+            &job.setup.model,
+            job.setup.precision,
             job.cfg.threads,
             job.cfg.seed,
         ),
@@ -394,7 +370,7 @@ fn print_summary(dir: &Path, job: &Job, summary: &CompressionSummary) -> Result<
     if job.json {
         println!("{json}");
     } else {
-        let effects = job.model.effects_label();
+        let effects = job.setup.model.effects_label();
         if !effects.is_empty() {
             println!("effects on: {effects}");
         }

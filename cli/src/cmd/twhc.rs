@@ -13,11 +13,10 @@ use crate::lab::twhc::{
     self, mean_diameter, Annulus, AnnulusState, Plate, PlateState, TwhcConfig, TwhcResult,
     DEFAULT_OUTPUT_EVERY, DEFAULT_PRESSURE_RATE, MIN_HOLE_DIAMETERS,
 };
-use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::summary::{RunFacts, RunRecord};
 use crate::output::{atomic, csv, plot};
-use crate::run::{LabJob, Run};
+use crate::run::{LabJob, Run, RunSetup};
 use crate::specimen::{Shape, Specimen};
 use crate::state::{Checkpointed, Saved, Stepper};
 use dem_core::law::effects::EffectSet;
@@ -159,12 +158,9 @@ struct Job {
     cfg: TwhcConfig,
     plate: Option<(TriaxialConfig, Controls)>,
     json: bool,
-    precision: Precision,
-    model: Model,
-    specimen: String,
-    packed: bool,
-    checkpoint_every: u64,
-    elapsed_s: f64,
+    /// Precision, model, specimen and checkpoints, last (the checkpoint's bytes: see
+    /// [`RunSetup`]).
+    setup: RunSetup,
 }
 
 fn in_range(flag: &str, v: f64, lo_open: f64, hi: f64) -> Result<()> {
@@ -364,12 +360,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         cfg,
         plate,
         json: a.output.json,
-        precision: a.kernel.precision,
-        model,
-        specimen: spec.to_text(),
-        packed,
-        checkpoint_every: a.control.checkpoint_every,
-        elapsed_s: 0.0,
+        setup: RunSetup::start(&a.kernel, &a.control, model, &spec, packed),
     };
     crate::run::execute(&dir, job, spec, None, started)
 }
@@ -387,7 +378,7 @@ enum HoleTest<R: Real, E: EffectSet<R>> {
 
 impl<R: Real, E: EffectSet<R>> HoleTest<R, E> {
     fn build(job: &Job, spec: &Specimen, from: Option<Saved>) -> Result<Self> {
-        let m = &job.model;
+        let m = &job.setup.model;
         Ok(match (&job.plate, from) {
             (None, None) => HoleTest::Annulus(Box::new(Annulus::new(spec, m, &job.cfg)?)),
             (None, Some(s)) => {
@@ -455,26 +446,14 @@ impl LabJob for Job {
     fn command(&self) -> &str {
         "twhc"
     }
-    fn precision(&self) -> Precision {
-        self.precision
-    }
-    fn model(&self) -> &Model {
-        &self.model
-    }
     fn threads(&self) -> usize {
         self.cfg.threads
     }
-    fn specimen(&self) -> (&str, bool) {
-        (&self.specimen, self.packed)
+    fn setup(&self) -> &RunSetup {
+        &self.setup
     }
-    fn checkpoint_every(&self) -> u64 {
-        self.checkpoint_every
-    }
-    fn elapsed_s(&self) -> f64 {
-        self.elapsed_s
-    }
-    fn set_elapsed_s(&mut self, s: f64) {
-        self.elapsed_s = s;
+    fn setup_mut(&mut self) -> &mut RunSetup {
+        &mut self.setup
     }
 
     fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Job>, from: Option<Saved>) -> Result<()> {
@@ -547,8 +526,8 @@ fn summary(
         run: RunRecord::new(
             facts,
             spec,
-            &job.model,
-            job.precision,
+            &job.setup.model,
+            job.setup.precision,
             job.cfg.threads,
             job.cfg.seed,
         ),
