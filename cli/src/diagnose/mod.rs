@@ -12,6 +12,12 @@
 //! from a bootstrap of noise-only campaigns; [`next_test`] picks the lab test that would
 //! separate what is left undecided; [`report`] is the typed diagnose.json. [`curve`]
 //! keeps the pointwise curve score that the baseline's calibration minimises.
+//!
+//! What `dem-cli diagnose` (cmd/diagnose.rs: flags, run, outputs) drives through them:
+//! [`job`], the checkpointed configuration and the campaign's tests; [`grid`], the next
+//! test's grid; [`evaluator`], the model runs through their cache and the COBYLA fit;
+//! [`runs`], the runs in order; [`analysis`], the statistics of those runs; [`next_runs`],
+//! the next test's runs and choice; [`conclusion`], from all that to the [`report`].
 
 pub mod analysis;
 pub mod conclusion;
