@@ -314,16 +314,17 @@ fn strength_scatter_keeps_the_mean_and_has_the_coefficient_of_variation() {
 }
 
 #[test]
-fn rate_strength_raises_the_strength_by_c_ln_rate_above_one_per_second() {
+fn rate_strength_raises_the_strength_by_c_ln_rate_above_the_reference_rate() {
     let c = 0.1;
     let l = law(RateStrength { c }, 1e9);
     let f_peak = TEN * AREA;
     let d_peak = f_peak / (EMOD / (2.0 * R) * AREA);
     // Bond strain rate = vn / (2 R).
-    for rate in [0.5, 1.0, 10.0, 300.0] {
+    // 0.02 /s is the law's reference rate (docs/effects.md): below it the model's strength.
+    for rate in [0.005, 0.02, 0.5, 10.0, 300.0] {
         let (curve, _) = pull(&l, rate * 2.0 * R, d_peak / 5000.0);
         let peak = curve.iter().map(|p| p.1).fold(0.0, f64::max);
-        let expected = f_peak * (1.0 + c * f64::ln(f64::max(rate, 1.0)));
+        let expected = f_peak * (1.0 + c * f64::ln(f64::max(rate / 0.02, 1.0)));
         assert!(
             (peak / expected - 1.0).abs() < 1e-3,
             "rate {rate}: {peak} vs {expected}"

@@ -1,15 +1,17 @@
 //! `rate_strength`: rate-dependent bond strength (the worked example of
 //! docs/adding-an-effect.md).
 //!
-//! Physics: rock and cement are stronger when loaded fast (the dynamic increase factor of
-//! rock dynamics): above a reference strain rate the strength grows with the logarithm of the
-//! rate. Here each bond's strain rate is its relative velocity over its length,
-//! `rate = sqrt(vn^2 + vs^2) / (ri + rj)`, and for `rate > 1 /s` both strengths are
-//! multiplied by `1 + c ln(rate / 1 s^-1)` (a Johnson-Cook form). Quasi-static loading
-//! (grain-scale rates below 1 /s) is unchanged; the fast bursts of a failing specimen meet
-//! stronger bonds.
+//! Physics: weak rock and its cement are stronger when loaded faster, by a few per cent per
+//! decade of strain rate at quasi-static rates (subcritical crack growth), more in the dynamic
+//! range: the strength grows with the logarithm of the rate. Here each bond's strain rate is
+//! its relative velocity over its length, `rate = sqrt(vn^2 + vs^2) / (ri + rj)`, and for
+//! `rate > 0.02 /s` both strengths are multiplied by `1 + c ln(rate / 0.02 s^-1)`. The
+//! reference sits below the bond rates of the model's quasi-static loading (measured: at
+//! platen strain rates of 0.5 and 2 /s the peak rises as if the breaking bonds were loaded
+//! at about a twelfth of the platen rate), so a test at another rate sees the law; below it
+//! (bonds at rest, a specimen held) the strength is the model's, so nothing weakens at rest.
 //!
-//! Value `c`: strength increase per e-fold of strain rate above 1 /s; unit `-`; accepted
+//! Value `c`: strength increase per e-fold of strain rate above 0.02 /s; unit `-`; accepted
 //! [0, 1]; useful 0.01 to 0.2 (0 = rate-independent, the baseline).
 
 use super::{Effect, EffectInfo, Registered};
@@ -24,7 +26,7 @@ pub struct RateStrength<R: Real> {
 }
 
 /// The reference strain rate, 1/s: below it the strength is the model's.
-pub const REFERENCE_RATE: f64 = 1.0;
+pub const REFERENCE_RATE: f64 = 0.02;
 
 impl<R: Real> RateStrength<R> {
     /// The factor on both strengths at bond strain rate `rate` (1/s).
@@ -53,7 +55,7 @@ impl<R: Real> Effect<R> for RateStrength<R> {
 
 impl<R: Real> Registered<R> for RateStrength<R> {
     const INFO: EffectInfo = EffectInfo {
-        meaning: "rate-dependent bond strength: above a bond strain rate of 1/s both strengths grow by this coefficient x ln(rate / 1 s^-1)",
+        meaning: "rate-dependent bond strength: above a bond strain rate of 0.02/s both strengths grow by this coefficient x ln(rate / 0.02 s^-1)",
         unit: "-",
         min: 0.0,
         max: 1.0,
