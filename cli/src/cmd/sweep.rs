@@ -643,14 +643,21 @@ fn trend_svg(r: &SweepReport, kind: &str) -> String {
         "{}: peak q and modulus, {kind} at {} MPa",
         r.param, r.confining_mpa
     );
-    plot::svg(&plot::Chart {
-        title: &title,
-        x_label: &r.param,
-        y_left: "peak q (MPa)",
-        y_right: Some("Young's modulus (MPa)"),
-        series: &series,
-        bands: &[],
-    })
+    // A dot at each value run: the lines between them are only a guide.
+    plot::svg_marked(
+        &plot::Chart {
+            title: &title,
+            x_label: &r.param,
+            y_left: "peak q (MPa)",
+            y_right: Some("Young's modulus (MPa)"),
+            series: &series,
+            bands: &[],
+        },
+        &plot::Marks {
+            points: &[],
+            dotted: &[0, 1],
+        },
+    )
 }
 
 /// The settings block with `"loading": "adaptive"` for an adaptive sweep; a fixed-rate sweep's

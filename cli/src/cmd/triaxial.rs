@@ -50,7 +50,8 @@ pub struct TestArgs {
     /// Output folder and --json.
     #[command(flatten)]
     pub output: OutputArgs,
-    /// Particle snapshots (VTK .vtp with a .pvd series) over the loading.
+    /// Particle snapshots: N frames spread over the run made, one at the peak, one at the end
+    /// (VTK .vtp of the disks and bonds and of the contact forces, with a .pvd series).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub snapshots: usize,
     /// An unload-reload cycle starting at this axial strain (fraction); repeat for more, in
@@ -306,8 +307,14 @@ impl LabJob for Job {
             Event::Point(e, _, q) => {
                 crate::progress::update(&bar, e, &format!("q {:.3} MPa", q / 1e6))
             }
-            Event::Snapshot(k, s) => {
-                if let Err(e) = super::figures::snapshot(dir, k, &s) {
+            Event::Snapshot(id, s) => {
+                let stem = super::figures::candidate_stem(id);
+                if let Err(e) = super::figures::snapshot(dir, &stem, &s) {
+                    failed.get_or_insert(e);
+                }
+            }
+            Event::DropSnapshot(id) => {
+                if let Err(e) = super::figures::drop_candidate(dir, id) {
                     failed.get_or_insert(e);
                 }
             }
@@ -329,8 +336,13 @@ impl LabJob for Job {
             &summary,
             None,
         )?;
-        if !t.snapshot_times().is_empty() {
-            super::figures::series(dir, t.snapshot_times())?;
+        let end = t.end_snapshot();
+        let what = format!("{}, {} MPa", job.name, job.confining_mpa);
+        super::figures::cracks(dir, &what, t.peak_snapshot(), &end)?;
+        // Interrupted, the candidates stay for the resumed run to choose from.
+        if job.cfg.snapshots > 0 && t.done() && outcome.is_ok() {
+            let frames = t.frames();
+            super::figures::finish_frames(dir, &frames, t.kept_frames(), t.peak_snapshot(), &end)?;
         }
         checkpoint::finish(dir, &outcome)?;
         outcome?;
@@ -425,7 +437,7 @@ fn print_summary(dir: &Path, job: &Job, summary: &CompressionSummary) -> Result<
             summary.run.stop_reason
         );
         println!(
-            "wrote {}/{{curve.csv, summary.json, plot.svg}}",
+            "wrote {}/{{curve.csv, summary.json, plot.svg, cracks-peak.svg, cracks-end.svg}}",
             dir.display()
         );
     }

@@ -2,6 +2,12 @@
 //! short segment between its two disk centres, red where it broke in tension and blue where
 //! it broke in shear, so the crack pattern of a test can be seen at a glance without ParaView.
 //!
+//! The frame is the specimen's, not every disk's: a disk ejected far from the rest (a spalled
+//! grain flying off) would otherwise stretch the picture and shrink the specimen to a corner.
+//! Disks whose centre lies outside the 1st to 99th percentile of the centres, widened by
+//! [`FRAME_MARGIN`] of that span on each side, are left out of the picture (their bonds are
+//! still counted in the legend, and the legend says how many disks were left out).
+//!
 //! Written directly: coordinates are rounded to 0.1 px and the broken bonds of each kind share
 //! one `<path>`, which keeps a 25,000-disk specimen near a megabyte.
 
@@ -20,6 +26,11 @@ const LEGEND_ROW: f64 = 22.0;
 /// Largest coordinate taken as data: beyond it the extent could overflow to infinity.
 const MAX_MAGNITUDE: f64 = 1e300;
 
+/// Margin of the frame beyond the 1st and 99th percentiles of the disk centres, as a fraction
+/// of the larger percentile span: wide enough for the 1 % of disks beyond the percentiles and
+/// a specimen's bulging sides, far short of a disk flying off.
+pub const FRAME_MARGIN: f64 = 0.1;
+
 const TENSION: &str = "#d62728";
 const SHEAR: &str = "#1f77b4";
 const DISK_FILL: &str = "#d9d9d9";
@@ -36,6 +47,14 @@ pub fn damage_svg(disks: &[SnapshotDisk], bonds: &[SnapshotBond], title: &str) -
             .all(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE)
     };
 
+    let bound = frame_bound(disks.iter().filter(|d| finite(d)));
+    let inside = |d: &SnapshotDisk| {
+        finite(d)
+            && bound
+                .is_none_or(|(x0, x1, y0, y1)| (x0..=x1).contains(&d.x) && (y0..=y1).contains(&d.y))
+    };
+    let ejected = disks.iter().filter(|d| finite(d) && !inside(d)).count();
+    let finite = inside;
     let mut ext: Option<(f64, f64, f64, f64)> = None;
     for d in disks.iter().filter(|d| finite(d)) {
         let r = d.r.abs();
@@ -63,7 +82,14 @@ pub fn damage_svg(disks: &[SnapshotDisk], bonds: &[SnapshotBond], title: &str) -
 
     let title = clean(title);
     let has_title = !title.trim().is_empty();
-    let width = (plot_w + 2.0 * MARGIN).max(MIN_WIDTH).ceil();
+    // Wide enough for the title too (about 0.55 em a character at 18 px), so that a tall,
+    // narrow specimen does not cut it.
+    let title_w = if has_title {
+        title.chars().count() as f64 * 18.0 * 0.55 + 2.0 * MARGIN
+    } else {
+        0.0
+    };
+    let width = (plot_w + 2.0 * MARGIN).max(MIN_WIDTH).max(title_w).ceil();
     let top = MARGIN + if has_title { TITLE_HEIGHT } else { 0.0 };
     let left = ((width - plot_w) / 2.0).max(0.0);
 
@@ -84,6 +110,12 @@ pub fn damage_svg(disks: &[SnapshotDisk], bonds: &[SnapshotBond], title: &str) -
     ];
     if counts[3] > 0 {
         legend.push((None, format!("other kind (not drawn): {}", counts[3])));
+    }
+    if ejected > 0 {
+        legend.push((
+            None,
+            format!("disks outside the specimen's frame (not drawn): {ejected}"),
+        ));
     }
     let legend_top = top + plot_h + 14.0;
     let height = (legend_top + legend.len() as f64 * LEGEND_ROW + MARGIN - 6.0).ceil();
@@ -203,6 +235,21 @@ pub fn damage_svg(disks: &[SnapshotDisk], bonds: &[SnapshotBond], title: &str) -
     }
     s.push_str("</g>\n</svg>\n");
     s
+}
+
+/// The frame's bound on disk centres, `(xmin, xmax, ymin, ymax)`: the 1st to 99th percentile
+/// of the centres widened by [`FRAME_MARGIN`] of the larger span; none for no disks.
+fn frame_bound<'a>(disks: impl Iterator<Item = &'a SnapshotDisk>) -> Option<(f64, f64, f64, f64)> {
+    let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = disks.map(|d| (d.x, d.y)).unzip();
+    if xs.is_empty() {
+        return None;
+    }
+    xs.sort_by(f64::total_cmp);
+    ys.sort_by(f64::total_cmp);
+    let at = |v: &[f64], q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    let (x0, x1, y0, y1) = (at(&xs, 0.01), at(&xs, 0.99), at(&ys, 0.01), at(&ys, 0.99));
+    let m = FRAME_MARGIN * (x1 - x0).max(y1 - y0);
+    Some((x0 - m, x1 + m, y0 - m, y1 + m))
 }
 
 /// Writes `v` rounded to 0.1 px, without a trailing ".0", via integers so that no float noise
@@ -430,5 +477,37 @@ mod tests {
         assert_eq!(f(-1.25), "-1.3");
         assert_eq!(f(7.0), "7");
         assert_eq!(f(f64::NAN), "0");
+    }
+
+    #[test]
+    fn an_ejected_disk_does_not_stretch_the_frame() {
+        let (mut disks, bonds) = lattice(20);
+        let size = |text: &str| {
+            let doc = parse(text);
+            let a = |k| {
+                doc.root_element()
+                    .attribute(k)
+                    .unwrap()
+                    .parse::<f64>()
+                    .unwrap()
+            };
+            (a("width"), a("height"))
+        };
+        let before = damage_svg(&disks, &bonds, "t");
+        // One disk flung five specimen widths away.
+        disks.push(disk(0.1, 0.05, 0.5e-3));
+        let after = damage_svg(&disks, &bonds, "t");
+        let (w0, h0) = size(&before);
+        let (w1, h1) = size(&after);
+        assert_eq!(w0, w1);
+        // The legend gains one row, which says so.
+        assert!((h1 - h0 - LEGEND_ROW).abs() < 1.0, "{h0} -> {h1}");
+        assert!(texts(&parse(&after))
+            .contains(&"disks outside the specimen's frame (not drawn): 1".to_string()));
+        let circles = parse(&after)
+            .descendants()
+            .filter(|n| n.has_tag_name("circle"))
+            .count();
+        assert_eq!(circles, disks.len() - 1);
     }
 }

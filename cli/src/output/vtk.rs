@@ -136,20 +136,150 @@ pub fn vtp(disks: &[SnapshotDisk], bonds: &[SnapshotBond], time: f64) -> String 
     s
 }
 
+/// The force at one disk-disk contact or bond, N per metre of thickness.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SnapshotForce {
+    /// Index of the first disk.
+    pub i: u32,
+    /// Index of the second disk.
+    pub j: u32,
+    /// Normal force, compression positive.
+    pub normal: f64,
+    /// Shear force on `i`, along the normal (i to j) turned a quarter turn anticlockwise.
+    pub shear: f64,
+    /// Whether the pair holds an intact bond.
+    pub bonded: bool,
+}
+
+/// Renders the contact forces of a snapshot as a second `.vtp` (the force chains): the disk
+/// centres as points, one line cell per touching or bonded pair, with cell data
+/// `normal_force` (compression positive), `shear_force` and `bonded` (0 or 1). Forces are in
+/// N per metre of thickness (2D disks are unit-thickness cylinders), as the file's comment
+/// says. Field data: `TimeValue` (s), `AxialStrain` and `WallForce`, the force the disks
+/// exert on each wall (`fx fy` per wall, N/m; for the compression test bottom platen, right
+/// wall, top platen, left wall). Non-finite disks are left out with their pairs, and so are
+/// non-finite forces.
+pub fn forces_vtp(
+    disks: &[SnapshotDisk],
+    forces: &[SnapshotForce],
+    walls: &[[f64; 2]],
+    time: f64,
+    axial_strain: f64,
+) -> String {
+    let mut new_index = vec![usize::MAX; disks.len()];
+    let mut kept: Vec<&SnapshotDisk> = Vec::with_capacity(disks.len());
+    for (k, d) in disks.iter().enumerate() {
+        if [d.x, d.y].iter().all(|v| v.is_finite()) {
+            new_index[k] = kept.len();
+            kept.push(d);
+        }
+    }
+    let lookup = |i: u32| {
+        new_index
+            .get(i as usize)
+            .copied()
+            .filter(|&k| k != usize::MAX)
+    };
+    let lines: Vec<(usize, usize, &SnapshotForce)> = forces
+        .iter()
+        .filter(|f| f.normal.is_finite() && f.shear.is_finite())
+        .filter_map(|f| Some((lookup(f.i)?, lookup(f.j)?, f)))
+        .collect();
+
+    let mut s = String::with_capacity(400 + kept.len() * 40 + lines.len() * 60);
+    s.push_str("<?xml version=\"1.0\"?>\n");
+    s.push_str("<!-- dem contact forces: N per metre of thickness (2D, unit-thickness disks); normal_force compression positive -->\n");
+    s.push_str("<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
+    s.push_str("  <PolyData>\n");
+    s.push_str("    <FieldData>\n");
+    let field = |s: &mut String, name: &str, values: &[f64], comps: usize| {
+        let _ = write!(
+            s,
+            "      <DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"{}\"",
+            values.len() / comps.max(1)
+        );
+        if comps > 1 {
+            let _ = write!(s, " NumberOfComponents=\"{comps}\"");
+        }
+        s.push_str(" format=\"ascii\">");
+        for (k, v) in values.iter().enumerate() {
+            if k > 0 {
+                s.push(' ');
+            }
+            push_num(s, if v.is_finite() { *v } else { 0.0 });
+        }
+        s.push_str("</DataArray>\n");
+    };
+    if time.is_finite() {
+        field(&mut s, "TimeValue", &[time], 1);
+    }
+    if axial_strain.is_finite() {
+        field(&mut s, "AxialStrain", &[axial_strain], 1);
+    }
+    if !walls.is_empty() {
+        let flat: Vec<f64> = walls.iter().flatten().copied().collect();
+        field(&mut s, "WallForce", &flat, 2);
+    }
+    s.push_str("    </FieldData>\n");
+    let _ = writeln!(
+        s,
+        "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"0\" NumberOfLines=\"{}\" \
+         NumberOfStrips=\"0\" NumberOfPolys=\"0\">",
+        kept.len(),
+        lines.len()
+    );
+    s.push_str("      <CellData Scalars=\"normal_force\">\n");
+    float_array(&mut s, "normal_force", lines.iter().map(|l| [l.2.normal]));
+    float_array(&mut s, "shear_force", lines.iter().map(|l| [l.2.shear]));
+    open_array(&mut s, "UInt8", "bonded", 1);
+    push_rows(
+        &mut s,
+        lines.iter().map(|l| u8::from(l.2.bonded)),
+        32,
+        |s, k| {
+            let _ = write!(s, "{k}");
+        },
+    );
+    close_array(&mut s);
+    s.push_str("      </CellData>\n");
+    s.push_str("      <Points>\n");
+    float_array(&mut s, "Points", kept.iter().map(|d| [d.x, d.y, 0.0]));
+    s.push_str("      </Points>\n");
+    s.push_str("      <Lines>\n");
+    int_array(
+        &mut s,
+        "connectivity",
+        lines.iter().flat_map(|l| [l.0, l.1]),
+    );
+    int_array(&mut s, "offsets", (1..=lines.len()).map(|k| 2 * k));
+    s.push_str("      </Lines>\n");
+    s.push_str("    </Piece>\n");
+    s.push_str("  </PolyData>\n");
+    s.push_str("</VTKFile>\n");
+    s
+}
+
 /// Renders the `.pvd` collection of a time series: one `DataSet` per `(time, file)` entry,
 /// the file name relative to the `.pvd` itself. Entries with a non-finite time are left out.
 pub fn pvd(entries: &[(f64, String)]) -> String {
+    let parts: Vec<(f64, u32, String)> = entries.iter().map(|(t, f)| (*t, 0, f.clone())).collect();
+    pvd_parts(&parts)
+}
+
+/// [`pvd`] with a part number per entry: the files of one time with different parts (a
+/// snapshot's disks and its forces) open in ParaView as blocks of one data set.
+pub fn pvd_parts(entries: &[(f64, u32, String)]) -> String {
     let mut s = String::with_capacity(160 + entries.len() * 80);
     s.push_str("<?xml version=\"1.0\"?>\n");
     s.push_str("<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n");
     s.push_str("  <Collection>\n");
-    for (time, file) in entries {
+    for (time, part, file) in entries {
         if !time.is_finite() {
             continue;
         }
         s.push_str("    <DataSet timestep=\"");
         push_num(&mut s, *time);
-        s.push_str("\" group=\"\" part=\"0\" file=\"");
+        let _ = write!(s, "\" group=\"\" part=\"{part}\" file=\"");
         push_escaped(&mut s, file);
         s.push_str("\"/>\n");
     }
@@ -435,5 +565,46 @@ mod tests {
             ]
         );
         parse(&pvd(&[]));
+    }
+
+    #[test]
+    fn forces_file_has_a_line_per_pair_with_its_forces() {
+        let disks = [disk(0.0, 0.0), disk(1e-3, 0.0), disk(f64::NAN, 0.0)];
+        let forces = [
+            SnapshotForce {
+                i: 0,
+                j: 1,
+                normal: 12.5,
+                shear: -0.25,
+                bonded: true,
+            },
+            // To a left-out disk, and a non-finite force: both left out.
+            SnapshotForce {
+                i: 1,
+                j: 2,
+                normal: 1.0,
+                shear: 0.0,
+                bonded: false,
+            },
+            SnapshotForce {
+                i: 0,
+                j: 1,
+                normal: f64::NAN,
+                shear: 0.0,
+                bonded: false,
+            },
+        ];
+        let text = forces_vtp(&disks, &forces, &[[1.0, -2.0], [3.0, 4.0]], 0.5, 1e-3);
+        let doc = parse(&text);
+        assert!(text.contains("N per metre of thickness"));
+        assert_eq!(piece_attr(&doc, "NumberOfLines"), 1);
+        assert_eq!(array(&doc, "CellData", "normal_force"), vec![12.5]);
+        assert_eq!(array(&doc, "CellData", "shear_force"), vec![-0.25]);
+        assert_eq!(array(&doc, "CellData", "bonded"), vec![1.0]);
+        assert_eq!(
+            array(&doc, "FieldData", "WallForce"),
+            vec![1.0, -2.0, 3.0, 4.0]
+        );
+        assert_eq!(array(&doc, "FieldData", "AxialStrain"), vec![1e-3]);
     }
 }

@@ -6,9 +6,10 @@ use super::frame::{inward, stresses, wall_contact_counts, Frame, BOTTOM, LEFT, R
 use super::gauge::{LateralGauge, Meter};
 use super::state::Phase;
 use super::{
-    snapshot, Controls, CurvePoint, DriverState, Event, Loading, Stop, TriaxialConfig,
-    TriaxialResult, ADAPTIVE_CAP, ADAPT_CHANGE, ADAPT_EVERY, BREAK_ONSET, CHECK_EVERY,
-    POST_PEAK_STRAIN, RAMP_STRAIN, RATIO_BURST, RATIO_LIMIT, REVERSAL_STRAIN, SEATING_STRESS,
+    snapshot, snapshot_with_forces, ChosenFrame, Controls, CurvePoint, DriverState, Event, Frames,
+    Kept, Loading, Snapshot, Stop, TriaxialConfig, TriaxialResult, ADAPTIVE_CAP, ADAPT_CHANGE,
+    ADAPT_EVERY, BREAK_ONSET, CHECK_EVERY, POST_PEAK_STRAIN, RAMP_STRAIN, RATIO_BURST, RATIO_LIMIT,
+    REVERSAL_STRAIN, SEATING_STRESS,
 };
 use crate::error::{CliError, Result};
 use crate::lab::{add_box_walls, build_world, set_time_step_with, LabWorld, CONTACTS_PER_DISK};
@@ -35,7 +36,6 @@ pub struct Test<R: Real, E: Effect<R> = ()> {
     ramp_steps: f64,
     reversal_steps: f64,
     steps_per_point: u64,
-    snap_every: f64,
     unconfined: bool,
     particles: usize,
     /// Adaptive loading on (asked for, and no cycles: an unloading modulus needs the slow rate).
@@ -84,8 +84,9 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             w0: 0.0,
             h0: 0.0,
             curve: Vec::new(),
-            snapshot_times: Vec::new(),
-            next_snap: 0.0,
+            // Candidates at first at every curve point, so a short run still has N of them.
+            frames: Frames::new(cfg.snapshots, cfg.output_every),
+            peak_snapshot: None,
             peak_q: f64::MIN,
             peak_strain: 0.0,
             meter: Meter::default(),
@@ -161,11 +162,6 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             ramp_steps,
             reversal_steps: (2.0 * REVERSAL_STRAIN / (cfg.strain_rate * dt)).max(1.0),
             steps_per_point: ((cfg.output_every / (cfg.strain_rate * dt)).ceil() as u64).max(1),
-            snap_every: if cfg.snapshots > 0 {
-                cfg.max_strain / cfg.snapshots as f64
-            } else {
-                f64::INFINITY
-            },
             unconfined: cfg.confining == 0.0,
             particles: spec.disks.len(),
             w,
@@ -295,10 +291,6 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             self.st.advance = (self.st.advance - spp).max(0.0);
             if let Some(stop) = self.record(events)? {
                 self.st.phase = Phase::Done(stop);
-                if self.cfg.snapshots > 0 {
-                    let e = self.st.curve.last().map_or(0.0, |p| p.axial_strain);
-                    self.take_snapshot(e, events);
-                }
                 return Ok(());
             }
         }
@@ -425,10 +417,14 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         (sum_u / nd as f64) / (sum_f / nf as f64)
     }
 
-    fn take_snapshot(&mut self, strain: f64, events: &mut impl FnMut(Event)) {
-        let s = snapshot(&self.w, strain);
-        self.st.snapshot_times.push(s.time);
-        events(Event::Snapshot(self.st.snapshot_times.len() - 1, s));
+    /// A snapshot of the world now: with the contact forces when `--snapshots` asked for
+    /// VTK frames (which show them), without otherwise (a crack picture needs none).
+    fn snapshot_now(&self, strain: f64) -> Snapshot {
+        if self.cfg.snapshots > 0 {
+            snapshot_with_forces(&self.w, strain)
+        } else {
+            snapshot(&self.w, strain)
+        }
     }
 
     /// Records a curve point; returns the stop rule that ends the run, if one does.
@@ -497,11 +493,14 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         if p.q() > self.st.peak_q {
             self.st.peak_q = p.q();
             self.st.peak_strain = ea;
+            // Held until a higher q replaces it: the peak is only known at the end.
+            self.st.peak_snapshot = Some(self.snapshot_now(ea));
         }
-        // Without --snapshots none is taken (the first point would otherwise match 0).
-        if self.cfg.snapshots > 0 && ea >= self.st.next_snap {
-            self.take_snapshot(ea, events);
-            self.st.next_snap += self.snap_every;
+        if let Some((id, dropped)) = self.st.frames.offer(ea, self.w.time()) {
+            events(Event::Snapshot(id as usize, self.snapshot_now(ea)));
+            for d in dropped {
+                events(Event::DropSnapshot(d as usize));
+            }
         }
         if ea >= self.cfg.max_strain {
             return Ok(Some(Stop::MaxStrain));
@@ -594,9 +593,36 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         }
     }
 
-    /// Simulated times of the snapshots taken so far (for the `.pvd` series).
-    pub fn snapshot_times(&self) -> &[f64] {
-        &self.st.snapshot_times
+    /// The state at the highest q recorded (outside unload-reload cycles), if any.
+    pub fn peak_snapshot(&self) -> Option<&Snapshot> {
+        self.st.peak_snapshot.as_ref()
+    }
+
+    /// A snapshot of the state now, at the last curve point's strain: the end of the run
+    /// once [`Test::done`].
+    pub fn end_snapshot(&self) -> Snapshot {
+        let e = self.st.curve.last().map_or(0.0, |p| p.axial_strain);
+        self.snapshot_now(e)
+    }
+
+    /// The candidate frames kept so far (each delivered by an [`Event::Snapshot`]).
+    pub fn kept_frames(&self) -> &[Kept] {
+        self.st.frames.kept()
+    }
+
+    /// The `--snapshots` series of the run so far, in time order (see [`Frames::choose`]):
+    /// kept candidates (delivered by [`Event::Snapshot`]), the peak's and the end's.
+    pub fn frames(&self) -> Vec<ChosenFrame> {
+        let peak = self
+            .st
+            .peak_snapshot
+            .as_ref()
+            .map(|s| (s.axial_strain, s.time));
+        let end = (
+            self.st.curve.last().map_or(0.0, |p| p.axial_strain),
+            self.w.time(),
+        );
+        self.st.frames.choose(peak, end)
     }
 }
 

@@ -26,6 +26,7 @@
 mod analysis;
 mod curve;
 mod frame;
+mod frames;
 mod gauge;
 mod machine;
 mod run;
@@ -33,7 +34,10 @@ mod state;
 
 pub use super::{CHECK_EVERY, ENERGY_BLOWUP};
 pub use analysis::{cycles, summarise, CurveSummary, CycleSummary};
-pub use curve::{snapshot, CurvePoint, Snapshot, TriaxialResult};
+pub use curve::{
+    snapshot, snapshot_with_forces, ContactForce, CurvePoint, Snapshot, TriaxialResult,
+};
+pub use frames::{ChosenFrame, FrameSource, Frames, Kept};
 pub use machine::Test;
 pub use run::{run, run_controlled, run_with};
 use serde::{Deserialize, Serialize};
@@ -54,7 +58,8 @@ pub struct TriaxialConfig {
     pub threads: usize,
     /// Seed for per-bond random draws.
     pub seed: u64,
-    /// Particle snapshots to take during loading (0 = none).
+    /// Particle snapshot frames of the run, one at the peak and one at the end (0 = none;
+    /// see [`Frames`]).
     pub snapshots: usize,
     /// Unload-reload cycles (none by default).
     #[serde(default)]

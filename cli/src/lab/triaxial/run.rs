@@ -1,7 +1,7 @@
 //! Running a compression test to its end in one call, with the law's effect type chosen
 //! once from the model (the checkpointed commands drive [`Test`] through `crate::run`).
 
-use super::{Controls, Event, Test, TriaxialConfig, TriaxialResult};
+use super::{Controls, Event, FrameSource, Test, TriaxialConfig, TriaxialResult};
 use crate::error::Result;
 use crate::model::Model;
 use crate::specimen::Specimen;
@@ -80,15 +80,28 @@ fn run_effect_controlled<R: Real, E: EffectSet<R>>(
     mut progress: impl FnMut(f64, f64, f64),
 ) -> Result<TriaxialResult> {
     let mut t = Test::<R, E>::new(spec, model, cfg, controls)?;
-    let mut snapshots = Vec::new();
+    let mut kept = std::collections::BTreeMap::new();
     let mut events = |e: Event| match e {
         Event::Point(e, max, q) => progress(e, max, q),
-        Event::Snapshot(_, s) => snapshots.push(s),
+        Event::Snapshot(id, s) => {
+            kept.insert(id, s);
+        }
+        Event::DropSnapshot(id) => {
+            kept.remove(&id);
+        }
     };
     while !t.done() {
         t.tick(&mut events)?;
     }
     let mut r = t.result();
-    r.snapshots = snapshots;
+    r.snapshots = t
+        .frames()
+        .iter()
+        .filter_map(|f| match f.source {
+            FrameSource::Kept(id) => kept.remove(&(id as usize)),
+            FrameSource::Peak => t.peak_snapshot().cloned(),
+            FrameSource::End => Some(t.end_snapshot()),
+        })
+        .collect();
     Ok(r)
 }

@@ -2,6 +2,7 @@
 //! servo integrals, the curve so far, the running peak), the run controls that are not part
 //! of the physical test, the stop rules, and the events a tick reports.
 
+use super::frames::Frames;
 use super::gauge::{LateralGauge, Meter};
 use super::{CurvePoint, Snapshot};
 use serde::{Deserialize, Serialize};
@@ -102,8 +103,10 @@ pub struct DriverState {
     pub(super) w0: f64,
     pub(super) h0: f64,
     pub(super) curve: Vec<CurvePoint>,
-    pub(super) snapshot_times: Vec<f64>,
-    pub(super) next_snap: f64,
+    /// The candidate frames of `--snapshots` (docs/triaxial.md, "Snapshots").
+    pub(super) frames: Frames,
+    /// The state at the highest q so far (for the peak's crack picture and frame).
+    pub(super) peak_snapshot: Option<Snapshot>,
     pub(super) peak_q: f64,
     pub(super) peak_strain: f64,
     pub(super) meter: Meter,
@@ -145,6 +148,8 @@ fn one() -> f64 {
 pub enum Event {
     /// A curve point was recorded: axial strain, the largest axial strain, q (Pa).
     Point(f64, f64, f64),
-    /// Snapshot number `k` was taken.
+    /// Candidate frame `id` of `--snapshots` was taken (see [`super::Frames`]).
     Snapshot(usize, Snapshot),
+    /// Candidate frame `id` was dropped: it will not be in the final series.
+    DropSnapshot(usize),
 }

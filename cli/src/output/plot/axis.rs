@@ -115,6 +115,23 @@ impl NiceAxis {
         }
     }
 
+    /// [`NiceAxis::new`], but ending where the data end rather than at the next tick: an
+    /// axis a tick past the data reads as a run that went further than it did. The ticks are
+    /// the whole steps within the range.
+    pub(super) fn ending_at_data(extent: Option<(f64, f64)>) -> Self {
+        let mut a = Self::new(extent);
+        if let Some((lo, hi)) = extent {
+            // Only a range whose data end leaves at least one whole step is cut: a flat or
+            // degenerate extent keeps its padding.
+            if hi - lo >= a.step && hi > a.lo + a.step && hi < a.hi {
+                a.hi = hi;
+                let end = hi + a.step * 1e-9;
+                a.ticks.retain(|&t| t <= end);
+            }
+        }
+        a
+    }
+
     pub(super) fn span(&self) -> f64 {
         self.hi - self.lo
     }
@@ -180,5 +197,18 @@ mod tests {
 
         let d = NiceAxis::new(Some((0.0, 10.0)));
         assert!(d.ticks.len() >= 3 && d.ticks.len() <= TARGET_TICKS + 2);
+    }
+
+    #[test]
+    fn an_axis_ending_at_the_data_keeps_whole_ticks_inside() {
+        let a = NiceAxis::ending_at_data(Some((0.0, 0.0123)));
+        assert_eq!((a.lo, a.hi), (0.0, 0.0123));
+        assert!(a.ticks.len() >= 3, "{:?}", a.ticks);
+        assert!(a.ticks.iter().all(|&t| t <= 0.0123), "{:?}", a.ticks);
+        // Data ending on a tick keep it; flat data keep their padding.
+        let b = NiceAxis::ending_at_data(Some((0.0, 0.01)));
+        assert_eq!(b.ticks.last(), Some(&0.01));
+        let c = NiceAxis::ending_at_data(Some((5.0, 5.0)));
+        assert!(c.hi > 5.0 && c.lo < 5.0);
     }
 }

@@ -4,10 +4,10 @@
 use super::layout::{usable, Layout};
 use super::legend::draw_legend;
 use super::style::{
-    series_style, text_width, BAND_ALPHA, BAND_FILLS, DESC_SIZE, FONT, LABEL_SIZE, LEGEND_ROW,
-    TITLE_SIZE,
+    series_style, text_width, BAND_ALPHA, BAND_FILLS, DESC_SIZE, DOT_RADIUS, FONT, LABEL_SIZE,
+    LEGEND_ROW, MARK_RADIUS, TITLE_SIZE,
 };
-use super::{Axis, Chart};
+use super::{Axis, Chart, Marks};
 use crate::output::xml::clean;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -19,6 +19,7 @@ pub(super) fn draw(
     root: &DrawingArea<SVGBackend, Shift>,
     chart: &Chart,
     layout: &Layout,
+    marks: &Marks,
 ) -> Result<(), DrawingAreaErrorKind<std::io::Error>> {
     root.fill(&WHITE)?;
     let title = clean(chart.title);
@@ -115,6 +116,55 @@ pub(super) fn draw(
         }
     }
 
+    // Dots at the data points of the series that have few, far-apart ones.
+    for &i in marks.dotted {
+        let (Some(s), Some(pts)) = (chart.series.get(i), layout.series.get(i)) else {
+            continue;
+        };
+        let fill = series_style(i).color.filled();
+        let dots = pts.iter().map(|&p| Circle::new(p, DOT_RADIUS, fill));
+        if s.axis == Axis::Right && layout.y_right.is_some() {
+            ctx.draw_secondary_series(dots)?;
+        } else {
+            ctx.draw_series(dots)?;
+        }
+    }
+
+    // Marked points: a ring on the curve and its label above it (below it when the point is
+    // near the top of the plot), kept inside the plot.
+    let (plot_left, plot_top) = ctx.backend_coord(&(layout.x.lo, layout.y_left.hi));
+    let (plot_right, _) = ctx.backend_coord(&(layout.x.hi, layout.y_left.lo));
+    for m in marks.points {
+        let inside = (layout.x.lo..=layout.x.hi).contains(&m.x)
+            && (layout.y_left.lo..=layout.y_left.hi).contains(&m.y);
+        if !(usable(m.x) && usable(m.y) && inside) {
+            continue;
+        }
+        ctx.draw_series(std::iter::once(Circle::new(
+            (m.x, m.y),
+            MARK_RADIUS,
+            BLACK.stroke_width(2),
+        )))?;
+        let text = clean(m.label);
+        if text.trim().is_empty() {
+            continue;
+        }
+        let (px, py) = ctx.backend_coord(&(m.x, m.y));
+        let half = text_width(&text, LABEL_SIZE) / 2 + 4;
+        let cx = px.clamp(plot_left + half, (plot_right - half).max(plot_left + half));
+        let gap = MARK_RADIUS + 6;
+        let (y, v) = if py - gap - 2 * LABEL_SIZE as i32 > plot_top {
+            (py - gap, VPos::Bottom)
+        } else {
+            (py + gap, VPos::Top)
+        };
+        let style = (FONT, LABEL_SIZE)
+            .into_font()
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, v));
+        root.draw_text(&text, &style, (cx, y))?;
+    }
+
     // Band labels last, so no curve hides them.
     let valid_bands = chart.bands.iter().filter(|b| usable(b.x0) && usable(b.x1));
     for (band, &(b0, b1)) in valid_bands.zip(&layout.bands) {
@@ -144,6 +194,12 @@ pub(super) fn draw(
         }
     }
 
-    draw_legend(&lower, chart, &layout.legend, layout.legend_rows)?;
+    draw_legend(
+        &lower,
+        chart,
+        &layout.legend,
+        layout.legend_rows,
+        marks.dotted,
+    )?;
     Ok(())
 }

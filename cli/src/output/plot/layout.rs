@@ -60,7 +60,7 @@ impl Layout {
         let has_right =
             chart.y_right.is_some() || chart.series.iter().any(|s| s.axis == Axis::Right);
 
-        let x = NiceAxis::new(x.get());
+        let x = NiceAxis::ending_at_data(x.get());
         let y_left = NiceAxis::new(left.get());
         let y_right = has_right.then(|| NiceAxis::new(right.get()));
 

@@ -1,7 +1,9 @@
 //! The legend under the plot: one entry per labelled series (a line sample and its text),
 //! laid out in rows that wrap at the image width and centred.
 
-use super::style::{series_style, text_width, FONT, LABEL_SIZE, LEGEND_ROW, LEGEND_SAMPLE, WIDTH};
+use super::style::{
+    series_style, text_width, DOT_RADIUS, FONT, LABEL_SIZE, LEGEND_ROW, LEGEND_SAMPLE, WIDTH,
+};
 use super::{Axis, Chart};
 use crate::output::xml::clean;
 use plotters::coord::Shift;
@@ -27,10 +29,12 @@ pub(super) fn entries(chart: &Chart, has_right: bool) -> (Vec<LegendEntry>, u32)
         if s.label.is_empty() {
             continue;
         }
-        let mut text = clean(s.label);
-        if has_right && s.axis == Axis::Right {
-            text.push_str(" (right axis)");
-        }
+        let text = clean(s.label);
+        let text = if has_right && s.axis == Axis::Right {
+            right_axis(&text)
+        } else {
+            text
+        };
         let width = LEGEND_SAMPLE + 8 + text_width(&text, LABEL_SIZE) + 28;
         if cursor > 0 && cursor + width > max_width {
             row += 1;
@@ -50,12 +54,26 @@ pub(super) fn entries(chart: &Chart, has_right: bool) -> (Vec<LegendEntry>, u32)
     (legend, legend_rows)
 }
 
+/// A right-axis series' legend text: "(right axis)" said once, inside the label's own closing
+/// parentheses when it has them ("q (MPa)" -> "q (MPa, right axis)"), and not again when the
+/// label already says it.
+fn right_axis(text: &str) -> String {
+    if text.contains("right axis") {
+        text.to_string()
+    } else if let Some(head) = text.strip_suffix(')') {
+        format!("{head}, right axis)")
+    } else {
+        format!("{text} (right axis)")
+    }
+}
+
 /// Draws the `rows` rows of `legend` into `area`, each row centred under the plot.
 pub(super) fn draw_legend(
     area: &DrawingArea<SVGBackend, Shift>,
     chart: &Chart,
     legend: &[LegendEntry],
     rows: u32,
+    dotted: &[usize],
 ) -> Result<(), DrawingAreaErrorKind<std::io::Error>> {
     if legend.is_empty() {
         return Ok(());
@@ -84,6 +102,13 @@ pub(super) fn draw_legend(
             area.draw(&DashedPathElement::new(sample, 9, 6, style))?;
         } else {
             area.draw(&PathElement::new(sample, style))?;
+        }
+        if dotted.contains(&e.series) {
+            area.draw(&Circle::new(
+                (x0 + LEGEND_SAMPLE / 2, y),
+                DOT_RADIUS,
+                style.color.filled(),
+            ))?;
         }
         area.draw_text(&e.text, &text_style, (x0 + LEGEND_SAMPLE + 8, y))?;
     }

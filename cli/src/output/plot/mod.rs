@@ -73,11 +73,38 @@ pub struct Chart<'a> {
     pub bands: &'a [Band<'a>],
 }
 
-/// Renders the chart as a complete SVG document.
+/// A marked point on the left axis, in data units: a ring on the curve and its label (the
+/// peak of a stress-strain curve).
+#[derive(Debug, Clone, Copy)]
+pub struct Mark<'a> {
+    /// x, data units.
+    pub x: f64,
+    /// y on the left axis, data units.
+    pub y: f64,
+    /// Text written by the ring; empty for none.
+    pub label: &'a str,
+}
+
+/// What a chart marks beyond its lines and bands.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Marks<'a> {
+    /// Points marked with a ring and a label; ones outside the plot are left out.
+    pub points: &'a [Mark<'a>],
+    /// Indices into [`Chart::series`] of the series drawn with a dot at each data point as
+    /// well as the line (a few, far-apart points such as a sweep's values).
+    pub dotted: &'a [usize],
+}
+
+/// Renders the chart as a complete SVG document (see [`svg_marked`]), with no marks.
+pub fn svg(chart: &Chart) -> String {
+    svg_marked(chart, &Marks::default())
+}
+
+/// Renders the chart with its marks as a complete SVG document.
 ///
 /// Never fails: non-finite points and bands are skipped, empty or flat data get a default
 /// range, and the result is always a well-formed SVG (at worst with nothing plotted).
-pub fn svg(chart: &Chart) -> String {
+pub fn svg_marked(chart: &Chart, marks: &Marks) -> String {
     let layout = Layout::new(chart);
     let mut buf = String::new();
     {
@@ -85,7 +112,7 @@ pub fn svg(chart: &Chart) -> String {
         // Drawing into a string cannot fail on I/O; a layout error would only leave the chart
         // unfinished, and the backend closes its open tags when dropped, so the document
         // stays well-formed either way.
-        let _ = draw::draw(&root, chart, &layout);
+        let _ = draw::draw(&root, chart, &layout, marks);
         let _ = root.present();
     }
     buf
@@ -332,5 +359,115 @@ mod tests {
             let hex = format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
             assert!(out.contains(&hex), "colour {hex} unused");
         }
+    }
+
+    fn legend_text(label: &str) -> Vec<String> {
+        let pts = [(0.0, 1.0), (1.0, 2.0)];
+        let series = [Series {
+            label,
+            points: &pts,
+            axis: Axis::Right,
+            dashed: false,
+        }];
+        let out = svg(&Chart {
+            title: "",
+            x_label: "x",
+            y_left: "y",
+            y_right: Some("r"),
+            series: &series,
+            bands: &[],
+        });
+        texts(&check_xml(&out))
+    }
+
+    #[test]
+    fn right_axis_is_said_once_in_the_legend() {
+        let t = legend_text("modulus (MPa)");
+        assert!(t.iter().any(|s| s == "modulus (MPa, right axis)"), "{t:?}");
+        let t = legend_text("modulus (MPa, right axis)");
+        assert!(t.iter().any(|s| s == "modulus (MPa, right axis)"), "{t:?}");
+        assert!(
+            !t.iter().any(|s| s.matches("right axis").count() > 1),
+            "{t:?}"
+        );
+    }
+
+    #[test]
+    fn marks_draw_a_labelled_ring_and_dots() {
+        let stress = curve();
+        let (px, py) = stress
+            .iter()
+            .copied()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap();
+        let few = [(0.0, 1.0), (0.5, 2.0), (1.0, 1.5)];
+        let series = [
+            Series {
+                label: "q",
+                points: &stress,
+                axis: Axis::Left,
+                dashed: false,
+            },
+            Series {
+                label: "few",
+                points: &few,
+                axis: Axis::Right,
+                dashed: true,
+            },
+        ];
+        let chart = Chart {
+            title: "",
+            x_label: "x",
+            y_left: "y",
+            y_right: Some("r"),
+            series: &series,
+            bands: &[],
+        };
+        let plain = svg(&chart);
+        let label = "peak q 30.00 MPa";
+        let marked = svg_marked(
+            &chart,
+            &Marks {
+                points: &[Mark {
+                    x: px,
+                    y: py,
+                    label,
+                }],
+                dotted: &[1],
+            },
+        );
+        let circles = |s: &str| {
+            check_xml(s)
+                .descendants()
+                .filter(|n| n.has_tag_name("circle"))
+                .count()
+        };
+        // One ring, a dot per point of the dotted series, and one on its legend sample.
+        assert_eq!(circles(&marked) - circles(&plain), 1 + few.len() + 1);
+        assert!(texts(&check_xml(&marked)).iter().any(|s| s == label));
+    }
+
+    #[test]
+    fn the_x_axis_ends_at_the_data() {
+        // The data end between two ticks (at 0.975, ticks 0.2 apart).
+        let all = curve();
+        let stress = &all[..391];
+        let last = stress.last().unwrap().0;
+        let series = [Series {
+            label: "q",
+            points: stress,
+            axis: Axis::Left,
+            dashed: false,
+        }];
+        let layout = Layout::new(&Chart {
+            title: "",
+            x_label: "x",
+            y_left: "y",
+            y_right: None,
+            series: &series,
+            bands: &[],
+        });
+        assert_eq!(layout.x.hi, last);
+        assert!(layout.x.ticks.iter().all(|&t| t <= last));
     }
 }

@@ -39,6 +39,11 @@ pub(super) const BAND_ALPHA: f64 = 0.13;
 pub(super) const LEGEND_ROW: u32 = 24;
 pub(super) const LEGEND_SAMPLE: i32 = 36;
 
+/// Radius of a series' point dots, px.
+pub(super) const DOT_RADIUS: i32 = 4;
+/// Radius of a marked point's ring, px.
+pub(super) const MARK_RADIUS: i32 = 7;
+
 pub(super) fn series_style(i: usize) -> ShapeStyle {
     PALETTE[i % PALETTE.len()].stroke_width(2)
 }
