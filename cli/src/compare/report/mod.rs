@@ -454,9 +454,12 @@ pub fn curve_svg(t: &CurveTest, c: &CurveComparison, model: &[CurvePoint]) -> St
             .map(|(&e, (&a, &q))| (e, (a - q) / 1e6))
             .collect(),
     );
+    // The sign apart from the number, so a negative shift reads "strain - 0.00141", not
+    // "strain + -0.00141" (issue 28).
     let shift_label = format!(
-        "model, from the peak on read at strain + {:.5} (peak aligned)",
-        c.peak_shift
+        "model, from the peak on read at strain {} {:.5} (peak aligned)",
+        if c.peak_shift < 0.0 { '-' } else { '+' },
+        c.peak_shift.abs()
     );
     let mut series = vec![
         plot::Series {
