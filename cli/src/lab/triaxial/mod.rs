@@ -103,8 +103,9 @@ pub const DEFAULT_STRAIN_RATE: f64 = 0.125;
 pub const DEFAULT_MAX_STRAIN: f64 = 0.05;
 
 /// Most the adaptive loading speeds the platens up, as a multiple of the quasi-static rate.
-/// Why 8: at the default 0.125 /s it is 1 /s, the strain rate at which `rate_strength` begins
-/// to strengthen bonds, so the fast stage never reaches the rates that effect reads; and the
+/// Why 8: at the default 0.125 /s it is 1 /s, where `rate_strength`'s earlier law (reference
+/// 1 /s) began to strengthen bonds; its present law (0.02 /s) acts in the fast stage too,
+/// which docs/triaxial.md says is not checked; and the
 /// platens then move at 2 % of `c x strain at peak`, still well below the speeds where the
 /// elastic response lags (docs/triaxial.md: 0.5 /s moved E by 1 %). A larger cap would gain
 /// little: the fast stage is at most the elastic part of the curve.
