@@ -39,6 +39,8 @@ pub enum Command {
     Twhc(Box<crate::cmd::twhc::TwhcArgs>),
     /// Continue a checkpointed run (triaxial, uniaxial, twhc, sweep, calibrate, diagnose) in its output folder.
     Resume(crate::cmd::resume::ResumeArgs),
+    /// Run a triaxial, uniaxial or twhc folder again from its summary.json's settings, into a new folder.
+    Rerun(crate::cmd::rerun::RerunArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(crate::cmd::compare::CompareArgs),
     /// Fit base micro-parameters to a measured campaign (COBYLA on compare's error).
@@ -118,6 +120,7 @@ pub fn dispatch(cli: Cli) -> Result<(), CliError> {
         Command::Uniaxial(a) => crate::cmd::triaxial::run("uniaxial", 0.0, &a),
         Command::Twhc(a) => crate::cmd::twhc::run(&a),
         Command::Resume(a) => crate::cmd::resume::run(&a),
+        Command::Rerun(a) => crate::cmd::rerun::run(&a),
         Command::Compare(a) => crate::cmd::compare::run(&a),
         Command::Calibrate(a) => crate::cmd::calibrate::run(&a),
         Command::Diagnose(a) => crate::cmd::diagnose::run(&a),

@@ -8,10 +8,11 @@ use crate::genesis::{PackConfig, DEFAULT_SIGMA0};
 use crate::lab::Precision;
 use crate::model::{self, Model, PRESET_POROSITY};
 use crate::specimen::Specimen;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// The material's parameters: preset, model file and overrides (all genesis needs).
-#[derive(clap::Args, Debug, Clone, Default)]
+#[derive(clap::Args, Debug, Clone, Default, Serialize, Deserialize)]
 pub struct MaterialArgs {
     /// Material preset: sandstone-10 (default), sandstone-12, sandstone-14.
     #[arg(long)]
@@ -21,6 +22,7 @@ pub struct MaterialArgs {
     pub model: Option<PathBuf>,
     /// Override one parameter, e.g. `--set pb_ten=4.5` (MPa); repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[serde(rename = "set")]
     pub sets: Vec<String>,
 }
 
@@ -33,14 +35,16 @@ impl MaterialArgs {
 
 /// The material and the contact-law effects switched on: what a command that loads a
 /// specimen needs.
-#[derive(clap::Args, Debug, Clone, Default)]
+#[derive(clap::Args, Debug, Clone, Default, Serialize, Deserialize)]
 pub struct ModelArgs {
     /// Preset, model file and overrides.
     #[command(flatten)]
+    #[serde(flatten)]
     pub material: MaterialArgs,
     /// Switch on a contact-law effect, e.g. `--effect softening=2`; repeatable, applied
     /// after the model file and `--set`. `dem-cli effects` lists names, units and ranges.
     #[arg(long = "effect", value_name = "NAME=VALUE")]
+    #[serde(rename = "effect")]
     pub effects: Vec<String>,
 }
 
@@ -57,7 +61,7 @@ impl ModelArgs {
 
 /// The kernel's precision, for every command that steps a specimen's world (genesis runs in
 /// f64 whatever it is, so `pack` has none).
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct PrecisionArgs {
     /// Floating-point precision of the kernel.
     #[arg(long, value_enum, default_value = "f64")]
@@ -65,7 +69,7 @@ pub struct PrecisionArgs {
 }
 
 /// Threads and seed, shared by every command that packs or steps a world.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct RunArgs {
     /// Threads for force evaluation (results are identical for any count).
     #[arg(long, default_value_t = default_threads())]
@@ -90,7 +94,7 @@ impl RunArgs {
 }
 
 /// The packing genesis makes: size, disk radii and porosity.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct PackingArgs {
     /// Minimum disk radius, mm (coarser is faster; the paper's is 0.225).
     #[arg(long, value_name = "MM", default_value_t = 0.225)]
@@ -152,7 +156,7 @@ impl PackingArgs {
 }
 
 /// How to obtain a specimen: a file, or genesis with these settings.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct SpecimenArgs {
     /// A specimen file written by `dem-cli pack` (without one, the command packs its own).
     /// compare, calibrate and diagnose take it once per replica.
@@ -160,6 +164,7 @@ pub struct SpecimenArgs {
     pub specimen: Vec<PathBuf>,
     /// The packing made when no file is given.
     #[command(flatten)]
+    #[serde(flatten)]
     pub packing: PackingArgs,
 }
 
@@ -258,11 +263,13 @@ impl SpecimenArgs {
 }
 
 /// Where a command writes and what it prints.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct OutputArgs {
     /// Output folder (default: a new folder named after the command or test, with -2, -3...
     /// appended when it exists).
     #[arg(long, value_name = "DIR")]
+    // Not recorded: where a run went did not shape it, and `rerun --out` picks a new folder.
+    #[serde(skip)]
     pub out: Option<PathBuf>,
     /// Print the command's JSON record (summary.json, report.json, ...) on stdout instead of
     /// the human summary.
@@ -271,12 +278,13 @@ pub struct OutputArgs {
 }
 
 /// How many specimens each model run is averaged over.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct ReplicaArgs {
     /// Specimens each model run is averaged over, packed with seeds --seed, --seed + 1, ...
     /// (default 1, or one per --specimen file; diagnose's: enough for about 1,200 disks in
     /// all). More smooth out one coarse packing's scatter, at that many times the cost.
     #[arg(long = "replicas", value_name = "K")]
+    #[serde(rename = "replicas")]
     pub count: Option<usize>,
 }
 
@@ -354,7 +362,7 @@ pub fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
 }
 
 /// How a long run protects itself: checkpoints, and the time step's safety factor.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct ControlArgs {
     /// Write a checkpoint (checkpoint.bin in the output folder) every STEPS steps, for
     /// `dem-cli resume DIR`; 0 = only at the start and on Ctrl-C.

@@ -31,8 +31,9 @@ const MAGIC: &[u8; 8] = b"dem-ckpt";
 /// diagnose's per-replica features; 7: diagnose's next-test grid, and `--stop-at-peak` in the
 /// compression tests' controls and calibrate's job; 8: the compression tests' adaptive loading,
 /// its speed factor and signals in the driver's state and the curve's point spacing as platen
-/// travel; 9: diagnose's TWHC tests, eleven feature slots and a curve's kind in each run's mean).
-pub const FORMAT: u32 = 9;
+/// travel; 9: diagnose's TWHC tests, eleven feature slots and a curve's kind in each run's mean;
+/// 10: the compression and TWHC jobs' settings, for summary.json and `dem-cli rerun`).
+pub const FORMAT: u32 = 10;
 /// Default interval between checkpoints, steps: about a minute and a half of the full default
 /// specimen on 2 cores, and a negligible cost (one file of a few MB) at that interval.
 pub const DEFAULT_EVERY: u64 = 50_000;

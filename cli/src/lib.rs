@@ -12,6 +12,7 @@ pub mod diagnose;
 pub mod error;
 pub mod genesis;
 pub mod interrupt;
+pub mod kept_state;
 pub mod lab;
 pub mod model;
 pub mod output;

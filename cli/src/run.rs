@@ -55,18 +55,20 @@ pub struct Run<'a, J> {
 impl<J: LabJob> Run<'_, J> {
     /// Writes a checkpoint of driver `t`.
     pub fn save<T: Stepper + Checkpointed>(&self, t: &T) -> Result<()> {
+        checkpoint::write(self.dir, &self.checkpoint_of(t)?)
+    }
+
+    /// The checkpoint of driver `t` now (what [`Run::save`] writes; a kept state too).
+    pub fn checkpoint_of<T: Stepper + Checkpointed>(&self, t: &T) -> Result<Checkpoint> {
         let mut job = self.job.clone();
         job.set_elapsed_s(job.elapsed_s() + self.started.elapsed().as_secs_f64());
-        checkpoint::write(
-            self.dir,
-            &Checkpoint {
-                command: job.command().to_string(),
-                step: t.steps(),
-                config: checkpoint::encode(&job)?,
-                world: t.world_bytes()?,
-                driver: t.driver_bytes()?,
-            },
-        )
+        Ok(Checkpoint {
+            command: job.command().to_string(),
+            step: t.steps(),
+            config: checkpoint::encode(&job)?,
+            world: t.world_bytes()?,
+            driver: t.driver_bytes()?,
+        })
     }
 
     /// Opens the folder: a fresh run creates it with its packed specimen and first

@@ -6,6 +6,7 @@ pub mod diagnose;
 pub mod effects;
 pub mod figures;
 pub mod pack;
+pub mod rerun;
 pub mod resume;
 pub mod sweep;
 pub mod triaxial;

@@ -28,7 +28,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Flags of a compression test.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct TestArgs {
     /// Axial strain rate, 1/s (each platen moves at rate x height / 2) [default: 0.125]. A
@@ -49,6 +49,7 @@ pub struct TestArgs {
     pub output_every: f64,
     /// Output folder and --json.
     #[command(flatten)]
+    #[serde(flatten)]
     pub output: OutputArgs,
     /// Particle snapshots (VTK .vtp with a .pvd series) over the loading.
     #[arg(long, value_name = "N", default_value_t = 0)]
@@ -65,20 +66,35 @@ pub struct TestArgs {
     /// stress is then the stress at the stop.
     #[arg(long)]
     pub stop_at_peak: bool,
+    /// Keep the consolidated specimen's state in the output folder (state.bin: the run's
+    /// checkpoint at the step consolidation ended), to start further tests from it with
+    /// --from-state.
+    #[arg(long)]
+    pub keep_state: bool,
+    /// Start from a state kept with --keep-state (DIR/state.bin) instead of consolidating:
+    /// the specimen, model, seed, confining stress, precision and --dt-safety are the kept
+    /// run's (flags that contradict them are refused); the loading flags are this run's.
+    #[arg(long, value_name = "FILE")]
+    pub from_state: Option<std::path::PathBuf>,
     /// The material.
     #[command(flatten)]
+    #[serde(flatten)]
     pub model: ModelArgs,
     /// Threads, seed.
     #[command(flatten)]
+    #[serde(flatten)]
     pub run: RunArgs,
     /// Precision of the kernel.
     #[command(flatten)]
+    #[serde(flatten)]
     pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed.
     #[command(flatten)]
+    #[serde(flatten)]
     pub specimen: SpecimenArgs,
     /// Checkpoints and the time step's safety factor.
     #[command(flatten)]
+    #[serde(flatten)]
     pub control: ControlArgs,
 }
 
@@ -165,7 +181,7 @@ pub fn resolve_loading(
 }
 
 /// Flags of `dem-cli triaxial`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct TriaxialArgs {
     /// Confining stress, MPa.
@@ -173,6 +189,7 @@ pub struct TriaxialArgs {
     pub confining: f64,
     /// The compression-test settings.
     #[command(flatten)]
+    #[serde(flatten)]
     pub test: TestArgs,
 }
 
@@ -194,6 +211,12 @@ struct Job {
     checkpoint_every: u64,
     /// Wall-clock seconds spent before the last checkpoint (runs and resumes added up).
     elapsed_s: f64,
+    /// Every flag as given, JSON (summary.json's `settings`, for `dem-cli rerun`).
+    settings: String,
+    /// Write state.bin when consolidation ends (`--keep-state`).
+    keep_state: bool,
+    /// The kept state a fresh run starts from (`--from-state`).
+    from_state: Option<std::path::PathBuf>,
 }
 
 /// Runs a compression test at `confining` MPa; `name` is `triaxial` or `uniaxial`.
@@ -226,8 +249,18 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         format!("triaxial-{confining}MPa")
     };
     let dir = output_dir(a.output.out.as_ref(), &label)?;
-    let (spec, packed) = a.specimen.obtain(&model, &a.run)?;
-    let job = Job {
+    let kept = match &a.from_state {
+        Some(p) => Some(kept_job(p, a, confining)?),
+        None => None,
+    };
+    let (spec, packed) = match &kept {
+        Some(k) => (
+            Specimen::parse(&k.specimen, "the kept state's specimen")?,
+            false,
+        ),
+        None => a.specimen.obtain(&model, &a.run)?,
+    };
+    let mut job = Job {
         name: name.to_string(),
         confining_mpa: confining,
         label,
@@ -254,8 +287,64 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         packed,
         checkpoint_every: a.control.checkpoint_every,
         elapsed_s: 0.0,
+        settings: crate::output::summary::settings(a, (name == "triaxial").then_some(confining))?,
+        keep_state: a.keep_state,
+        from_state: a.from_state.clone(),
     };
+    if let Some(k) = kept {
+        // The consolidated specimen is the kept run's, and so is all that shaped it.
+        job.model = k.model;
+        job.cfg.seed = k.cfg.seed;
+    }
     crate::run::execute(&dir, job, spec, None, started)
+}
+
+/// The job that kept the state at `path`, checked against this run's flags: a kept state
+/// fixes the specimen, the model, the confining stress, the precision and the time step.
+fn kept_job(path: &Path, a: &TestArgs, confining: f64) -> Result<Job> {
+    let m = &a.model;
+    if !a.specimen.specimen.is_empty()
+        || m.material.material.is_some()
+        || m.material.model.is_some()
+        || !m.material.sets.is_empty()
+        || !m.effects.is_empty()
+    {
+        return Err(CliError::Input(
+            "--from-state carries the specimen and the model: drop --specimen, --material, --model, --set and --effect".into(),
+        ));
+    }
+    let c = crate::kept_state::read(path)?;
+    let origin = format!("--from-state {}", path.display());
+    if !matches!(c.command.as_str(), "triaxial" | "uniaxial") {
+        return Err(CliError::Input(format!(
+            "{origin}: a state of a {} run; a compression test starts from a triaxial or uniaxial one",
+            c.command
+        )));
+    }
+    let k: Job = checkpoint::decode(&c.config, "configuration")?;
+    let why = |was: String| format!("{was} (the kept state's; {origin})");
+    if confining != k.confining_mpa {
+        return Err(CliError::bad(
+            "--confining (MPa)",
+            confining,
+            &why(format!("{}", k.confining_mpa)),
+        ));
+    }
+    if a.kernel.precision != k.precision {
+        return Err(CliError::bad(
+            "--precision",
+            a.kernel.precision.name(),
+            &why(k.precision.name().to_string()),
+        ));
+    }
+    if a.control.dt_safety != k.controls.dt_safety {
+        return Err(CliError::bad(
+            "--dt-safety",
+            a.control.dt_safety,
+            &why(format!("{}", k.controls.dt_safety)),
+        ));
+    }
+    Ok(k)
 }
 
 /// Continues the run checkpointed in `dir` (called by `dem-cli resume`).
@@ -292,6 +381,16 @@ impl LabJob for Job {
     fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Job>, from: Option<Saved>) -> Result<()> {
         let (dir, job, spec) = (run.dir, run.job, run.spec);
         let fresh = from.is_none();
+        let from = match (from, &job.from_state) {
+            (None, Some(p)) => {
+                let c = crate::kept_state::read(p)?;
+                Some(Saved {
+                    world: c.world,
+                    driver: c.driver,
+                })
+            }
+            (from, _) => from,
+        };
         let mut t = match from {
             None => Test::<R, E>::new(spec, &job.model, &job.cfg, job.controls)?,
             Some(s) => {
@@ -312,7 +411,16 @@ impl LabJob for Job {
                 }
             }
         };
-        let outcome = run.advance(&mut t, &mut events)?;
+        let keep = job.keep_state && !dir.join(crate::kept_state::FILE).exists();
+        let outcome = run.advance(
+            &mut crate::kept_state::Keeping {
+                inner: &mut t,
+                consolidated: |t: &Test<R, E>| t.result().consolidation_steps > 0,
+                state: |t: &Test<R, E>| run.checkpoint_of(t),
+                dir: keep.then_some(dir),
+            },
+            &mut events,
+        )?;
         if let Some(e) = failed {
             return Err(e);
         }
@@ -354,6 +462,7 @@ fn summary(
         stop_reason: result.stop_reason,
         outcome,
         wall_seconds,
+        settings: &job.settings,
     };
     CompressionSummary {
         test: job.name.clone(),
@@ -428,6 +537,13 @@ fn print_summary(dir: &Path, job: &Job, summary: &CompressionSummary) -> Result<
             "wrote {}/{{curve.csv, summary.json, plot.svg}}",
             dir.display()
         );
+        if job.keep_state {
+            println!(
+                "kept the consolidated specimen: {}/{} (start a test from it with --from-state)",
+                dir.display(),
+                crate::kept_state::FILE
+            );
+        }
     }
     Ok(())
 }

@@ -41,7 +41,7 @@ pub enum Geometry {
 }
 
 /// Flags of `dem-cli twhc`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct TwhcArgs {
     /// annulus (the TWHC cross-section) or plate (a rectangle with a central hole).
@@ -80,21 +80,27 @@ pub struct TwhcArgs {
     pub max_strain: Option<f64>,
     /// Output folder and --json.
     #[command(flatten)]
+    #[serde(flatten)]
     pub output: OutputArgs,
     /// The material.
     #[command(flatten)]
+    #[serde(flatten)]
     pub model: ModelArgs,
     /// Threads, seed.
     #[command(flatten)]
+    #[serde(flatten)]
     pub run: RunArgs,
     /// Precision of the kernel.
     #[command(flatten)]
+    #[serde(flatten)]
     pub kernel: PrecisionArgs,
     /// The specimen: a rectangular block (cut here) or an annulus file; packed if none.
     #[command(flatten)]
+    #[serde(flatten)]
     pub specimen: SpecimenArgs,
     /// Checkpoints and the time step's safety factor.
     #[command(flatten)]
+    #[serde(flatten)]
     pub control: ControlArgs,
 }
 
@@ -165,6 +171,8 @@ struct Job {
     packed: bool,
     checkpoint_every: u64,
     elapsed_s: f64,
+    /// Every flag as given, JSON (summary.json's `settings`, for `dem-cli rerun`).
+    settings: String,
 }
 
 fn in_range(flag: &str, v: f64, lo_open: f64, hi: f64) -> Result<()> {
@@ -370,6 +378,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         packed,
         checkpoint_every: a.control.checkpoint_every,
         elapsed_s: 0.0,
+        settings: crate::output::summary::settings(a, None)?,
     };
     crate::run::execute(&dir, job, spec, None, started)
 }
@@ -523,6 +532,7 @@ fn summary(
         stop_reason: r.stop_reason,
         outcome,
         wall_seconds,
+        settings: &job.settings,
     };
     Summary {
         test: "twhc".into(),

@@ -1,5 +1,6 @@
 //! What a lab test's `summary.json` says: the compression test's summary, and the run record
-//! (size, steps, how it ended, the model) every lab test's summary carries.
+//! (size, steps, how it ended, the model, the dem that ran it and every setting that shaped
+//! it, enough for `dem-cli rerun DIR`) every lab test's summary carries.
 
 use crate::error::Result;
 use crate::lab::Precision;
@@ -88,6 +89,46 @@ pub struct RunRecord {
     pub bulk_density_kg_m3: f64,
     /// Every model parameter, in interface units, plus the effects.
     pub model: ModelBlock,
+    /// The dem that ran it: the crate version and, when built from a git checkout, the commit
+    /// ([`DEM_VERSION`]); `dem-cli rerun` refuses a summary of another.
+    pub dem_version: &'static str,
+    /// sha256 of the specimen as the run used it, in dem's specimen format (for a packed
+    /// specimen, of the folder's specimen.txt): `rerun` checks a `--specimen` file against it.
+    pub specimen_sha256: String,
+    /// Every flag of the command as the run took it, defaults filled in (the flag's name with
+    /// underscores; `--out` left out): what `dem-cli rerun DIR` runs again.
+    pub settings: serde_json::Value,
+}
+
+/// The version of dem a run records: the crate version and, when built from a git checkout,
+/// the commit (stamped by the build script).
+pub const DEM_VERSION: &str = env!("DEM_VERSION");
+
+/// A command's flags as summary.json's `settings` (JSON text), with the triaxial test's
+/// `confining`, which sits beside the compression flags. A flag not given whose default is
+/// "none" (`--strain-rate`, `--material`, ...) is left out rather than written as `null`,
+/// which the output files never hold (it is what a NaN would read as); read back, it is
+/// absent again.
+pub fn settings<T: Serialize>(args: &T, confining: Option<f64>) -> Result<String> {
+    use crate::error::CliError;
+    let v = serde_json::to_value(args).map_err(|e| CliError::Other(e.to_string()))?;
+    let serde_json::Value::Object(mut m) = v else {
+        return Err(CliError::Other("a command's flags are not a map".into()));
+    };
+    m.retain(|_, v| !v.is_null());
+    if let Some(c) = confining {
+        m.insert("confining".into(), c.into());
+    }
+    Ok(serde_json::Value::Object(m).to_string())
+}
+
+/// sha256 of `text`, in lowercase hex.
+pub fn sha256_hex(text: &str) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// How a run went, for [`RunRecord::new`].
@@ -106,6 +147,8 @@ pub struct RunFacts<'a> {
     pub outcome: &'a Result<()>,
     /// Wall-clock seconds.
     pub wall_seconds: f64,
+    /// The command's settings as JSON text ([`RunRecord::settings`]).
+    pub settings: &'a str,
 }
 
 impl RunRecord {
@@ -137,6 +180,10 @@ impl RunRecord {
             porosity: spec.porosity,
             bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
             model: ModelBlock { params: *model },
+            dem_version: DEM_VERSION,
+            specimen_sha256: sha256_hex(&spec.to_text()),
+            // Written by the command from its own flags, so it parses; Null would only hide a bug.
+            settings: serde_json::from_str(facts.settings).unwrap_or(serde_json::Value::Null),
         }
     }
 }
