@@ -626,7 +626,7 @@ fn finish(
     );
     let error_before = rep_before.overall_error;
     let error_after = rep_after.overall_error;
-    let v = serde_json::json!({
+    let mut v = serde_json::json!({
         "complete": true,
         "error_before": error_before,
         "error_after": error_after,
@@ -643,6 +643,11 @@ fn finish(
         "reproduce": reproduce,
         "reproduce_note": "DIR is this calibration's folder",
     });
+    // Curves that end before their peak fit no strength: said here as in the reports.
+    let notes = crate::compare::peak::unreached_notes(measured);
+    if !notes.is_empty() {
+        v["notes"] = serde_json::json!(notes);
+    }
     let json = write_json(dir, &v)?;
     checkpoint::remove(dir)?;
     if job.json {
@@ -676,6 +681,9 @@ fn finish(
             "reproduce: {}",
             reproduce.replace("DIR", &dir.display().to_string())
         );
+        for n in &notes {
+            println!("note: {n}");
+        }
     }
     Ok(())
 }

@@ -176,6 +176,9 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         println!("{json}");
     } else {
         print!("{}", report::table(&rep));
+        for n in crate::compare::peak::unreached_notes(&measured) {
+            println!("note: {n}");
+        }
         println!(
             "wrote {}/{{report.html, report.json}} and {} plot(s)",
             dir.display(),

@@ -442,7 +442,8 @@ impl LabJob for Job {
         }
         checkpoint::finish(dir, &outcome)?;
         outcome?;
-        print_summary(dir, job, &summary)
+        let end_strain = result.curve.last().map_or(0.0, |p| p.axial_strain);
+        print_summary(dir, job, &summary, end_strain)
     }
 }
 
@@ -469,6 +470,7 @@ fn summary(
         confining_mpa: job.confining_mpa,
         peak_deviatoric_mpa: s.peak_q / 1e6,
         axial_strain_at_peak: s.strain_at_peak,
+        peak_reached: crate::lab::peak::curve_reached(&result.curve),
         youngs_modulus_mpa: s.youngs_modulus / 1e6,
         poisson_ratio: s.poisson_ratio,
         residual_deviatoric_mpa: s.residual_q / 1e6,
@@ -497,7 +499,13 @@ fn summary(
     }
 }
 
-fn print_summary(dir: &Path, job: &Job, summary: &CompressionSummary) -> Result<()> {
+/// Prints the run's summary; `end_strain` is the axial strain of the curve's last point.
+fn print_summary(
+    dir: &Path,
+    job: &Job,
+    summary: &CompressionSummary,
+    end_strain: f64,
+) -> Result<()> {
     let json = serde_json::to_string_pretty(summary).map_err(|e| CliError::Other(e.to_string()))?;
     let (name, confining) = (&job.name, job.confining_mpa);
     if job.json {
@@ -507,10 +515,17 @@ fn print_summary(dir: &Path, job: &Job, summary: &CompressionSummary) -> Result<
         if !effects.is_empty() {
             println!("effects on: {effects}");
         }
-        println!(
-            "{name} at {confining} MPa confining: peak q {:.3} MPa at axial strain {:.4}; E {:.0} MPa, nu {:.3}; residual q {:.3} MPa",
-            summary.peak_deviatoric_mpa, summary.axial_strain_at_peak, summary.youngs_modulus_mpa, summary.poisson_ratio, summary.residual_deviatoric_mpa
-        );
+        if summary.peak_reached {
+            println!(
+                "{name} at {confining} MPa confining: peak q {:.3} MPa at axial strain {:.4}; E {:.0} MPa, nu {:.3}; residual q {:.3} MPa",
+                summary.peak_deviatoric_mpa, summary.axial_strain_at_peak, summary.youngs_modulus_mpa, summary.poisson_ratio, summary.residual_deviatoric_mpa
+            );
+        } else {
+            println!(
+                "{name} at {confining} MPa confining: no peak reached by axial strain {end_strain:.4}; largest q {:.3} MPa at axial strain {:.4}; E {:.0} MPa, nu {:.3} (at 50 % of the largest q)",
+                summary.peak_deviatoric_mpa, summary.axial_strain_at_peak, summary.youngs_modulus_mpa, summary.poisson_ratio
+            );
+        }
         for (k, c) in summary.cycles.iter().enumerate() {
             println!(
                 "cycle {}: unloaded at axial strain {:.4} (q {:.3} MPa) to {:.4} (q {:.3} MPa): unloading modulus {:.0} MPa; back at q {:.3} MPa",

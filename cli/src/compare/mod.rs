@@ -15,6 +15,7 @@
 //! later stages judge the strength and the softening themselves.
 
 pub mod campaign;
+pub mod peak;
 pub mod report;
 pub mod twhc;
 
@@ -260,7 +261,7 @@ pub fn compare_curve(m: &CurveTest, model: &[CurvePoint]) -> CurveComparison {
     };
     let ms = summarise(&as_points(m.lateral.as_ref()));
     let ds = summarise(&model[..in_range]);
-    CurveComparison {
+    let mut c = CurveComparison {
         stage_errors,
         stage_points: counts,
         stage_of,
@@ -274,7 +275,9 @@ pub fn compare_curve(m: &CurveTest, model: &[CurvePoint]) -> CurveComparison {
             .lateral
             .as_ref()
             .map(|_| Pair::new(ms.poisson_ratio, ds.poisson_ratio)),
-    }
+    };
+    peak::leave_out_unreached(m, &mut c);
+    c
 }
 
 /// How the model is run for a comparison or a sweep (SI).
@@ -614,7 +617,9 @@ pub fn build_report(
             _ => return Err(CliError::Other("internal: outcome of another test".into())),
         }
     }
-    Ok((report::assemble(tests, settings), svgs))
+    let mut rep = report::assemble(tests, settings);
+    rep.notes.extend(peak::unreached_notes(measured));
+    Ok((rep, svgs))
 }
 
 /// A curve point at axial strain `e`, deviatoric stress `q` (Pa) and lateral strain `lat`,

@@ -1,6 +1,7 @@
 //! Lab test drivers: the machines that load a specimen (platens, servo walls, pressure
 //! boundaries) and the measurements they record.
 
+pub mod peak;
 pub mod triaxial;
 pub mod twhc;
 

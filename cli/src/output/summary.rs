@@ -19,6 +19,10 @@ pub struct CompressionSummary {
     pub peak_deviatoric_mpa: f64,
     /// Axial strain at peak.
     pub axial_strain_at_peak: f64,
+    /// Whether the curve went on 0.1 % of axial strain past its largest stress (the rule that
+    /// confirms a peak): false for a run stopped before its peak, whose "peak" fields are the
+    /// largest stress so far and its strain, and whose residual is no residual.
+    pub peak_reached: bool,
     /// Secant modulus at 50 % of peak, MPa.
     pub youngs_modulus_mpa: f64,
     /// Poisson's ratio at the same point.
