@@ -543,6 +543,7 @@ fn finish(
     };
     let settings = |m: &Model| {
         serde_json::json!({
+            "dem_version": crate::output::summary::DEM_VERSION,
             "strain_rate_per_s": job.strain_rate,
             "output_every": job.output_every,
             "max_strain_scalar_runs": job.max_strain,
@@ -627,6 +628,7 @@ fn finish(
     let error_before = rep_before.overall_error;
     let error_after = rep_after.overall_error;
     let mut v = serde_json::json!({
+        "dem_version": crate::output::summary::DEM_VERSION,
         "complete": true,
         "error_before": error_before,
         "error_after": error_after,

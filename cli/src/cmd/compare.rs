@@ -147,6 +147,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     )?;
     bar.finish_and_clear();
     let settings_json = serde_json::json!({
+        "dem_version": crate::output::summary::DEM_VERSION,
         "strain_rate_per_s": c.rate(),
         "output_every": c.output_every,
         "max_strain_scalar_runs": c.max_strain,

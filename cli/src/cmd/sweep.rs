@@ -497,6 +497,7 @@ fn write_outputs(
         rows,
         settings: with_loading(
             serde_json::json!({
+                "dem_version": crate::output::summary::DEM_VERSION,
                 "test": kind,
                 "strain_rate_per_s": job.cfg.strain_rate,
                 "max_strain": job.cfg.max_strain,
