@@ -367,11 +367,19 @@ pub struct ControlArgs {
     /// Write a checkpoint (checkpoint.bin in the output folder) every STEPS steps, for
     /// `dem-cli resume DIR`; 0 = only at the start and on Ctrl-C.
     #[arg(long, value_name = "STEPS", default_value_t = crate::checkpoint::DEFAULT_EVERY)]
+    // Not recorded in settings: when checkpoints are written is no byte of the outputs (a run
+    // checkpointed every 500 steps and resumed writes the bytes of one that never was), and
+    // recording it would make the two summaries differ. `rerun` takes the default.
+    #[serde(skip, default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
     /// Time step as a fraction of the critical one. Above 1 explicit integration diverges:
     /// values up to 10 are accepted only to show what an unstable run reports.
     #[arg(long, value_name = "FRACTION", default_value_t = dem_core::integrate::DEFAULT_SAFETY)]
     pub dt_safety: f64,
+}
+
+fn default_checkpoint_every() -> u64 {
+    crate::checkpoint::DEFAULT_EVERY
 }
 
 impl ControlArgs {
