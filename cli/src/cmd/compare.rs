@@ -147,6 +147,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     )?;
     bar.finish_and_clear();
     let settings_json = serde_json::json!({
+        "dem_version": crate::output::summary::DEM_VERSION,
         "strain_rate_per_s": c.rate(),
         "output_every": c.output_every,
         "max_strain_scalar_runs": c.max_strain,
@@ -176,6 +177,9 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         println!("{json}");
     } else {
         print!("{}", report::table(&rep));
+        for n in crate::compare::peak::unreached_notes(&measured) {
+            println!("note: {n}");
+        }
         println!(
             "wrote {}/{{report.html, report.json}} and {} plot(s)",
             dir.display(),
