@@ -121,18 +121,7 @@ pub fn vtp(disks: &[SnapshotDisk], bonds: &[SnapshotBond], time: f64) -> String 
     int_array(&mut s, "offsets", 1..=kept.len());
     s.push_str("      </Verts>\n");
 
-    s.push_str("      <Lines>\n");
-    int_array(
-        &mut s,
-        "connectivity",
-        lines.iter().flat_map(|l| [l.0, l.1]),
-    );
-    int_array(&mut s, "offsets", (1..=lines.len()).map(|k| 2 * k));
-    s.push_str("      </Lines>\n");
-
-    s.push_str("    </Piece>\n");
-    s.push_str("  </PolyData>\n");
-    s.push_str("</VTKFile>\n");
+    lines_and_close(&mut s, lines.iter().map(|l| (l.0, l.1)));
     s
 }
 
@@ -245,17 +234,7 @@ pub fn forces_vtp(
     s.push_str("      <Points>\n");
     float_array(&mut s, "Points", kept.iter().map(|d| [d.x, d.y, 0.0]));
     s.push_str("      </Points>\n");
-    s.push_str("      <Lines>\n");
-    int_array(
-        &mut s,
-        "connectivity",
-        lines.iter().flat_map(|l| [l.0, l.1]),
-    );
-    int_array(&mut s, "offsets", (1..=lines.len()).map(|k| 2 * k));
-    s.push_str("      </Lines>\n");
-    s.push_str("    </Piece>\n");
-    s.push_str("  </PolyData>\n");
-    s.push_str("</VTKFile>\n");
+    lines_and_close(&mut s, lines.iter().map(|l| (l.0, l.1)));
     s
 }
 
@@ -352,6 +331,18 @@ fn float_array<const N: usize>(s: &mut String, name: &str, tuples: impl Iterator
         }
     });
     close_array(s);
+}
+
+/// The line cells (two points each) and the end of the file, as both snapshot files end.
+fn lines_and_close(s: &mut String, lines: impl Iterator<Item = (usize, usize)> + Clone) {
+    let n = lines.clone().count();
+    s.push_str("      <Lines>\n");
+    int_array(s, "connectivity", lines.flat_map(|(a, b)| [a, b]));
+    int_array(s, "offsets", (1..=n).map(|k| 2 * k));
+    s.push_str("      </Lines>\n");
+    s.push_str("    </Piece>\n");
+    s.push_str("  </PolyData>\n");
+    s.push_str("</VTKFile>\n");
 }
 
 fn int_array(s: &mut String, name: &str, values: impl Iterator<Item = usize>) {
