@@ -53,21 +53,12 @@ pub const VERT_KIND: u8 = 0;
 /// two centres. Cell data `bond_kind` is [`VERT_KIND`] for the vertex cells, then the bond
 /// kinds. `time` is stored as the `TimeValue` field (left out when not finite).
 pub fn vtp(disks: &[SnapshotDisk], bonds: &[SnapshotBond], time: f64) -> String {
-    let mut new_index = vec![usize::MAX; disks.len()];
-    let mut kept: Vec<&SnapshotDisk> = Vec::with_capacity(disks.len());
-    for (k, d) in disks.iter().enumerate() {
-        let fields = [d.x, d.y, d.r, d.vx, d.vy, d.rot, d.spin];
-        if fields.iter().all(|v| v.is_finite()) {
-            new_index[k] = kept.len();
-            kept.push(d);
-        }
-    }
-    let lookup = |i: u32| {
-        new_index
-            .get(i as usize)
-            .copied()
-            .filter(|&k| k != usize::MAX)
-    };
+    let (kept, new_index) = kept_disks(disks, |d| {
+        [d.x, d.y, d.r, d.vx, d.vy, d.rot, d.spin]
+            .iter()
+            .all(|v| v.is_finite())
+    });
+    let lookup = |i: u32| lookup(&new_index, i);
     let lines: Vec<(usize, usize, u8)> = bonds
         .iter()
         .filter_map(|b| Some((lookup(b.i)?, lookup(b.j)?, b.kind)))
@@ -155,20 +146,8 @@ pub fn forces_vtp(
     time: f64,
     axial_strain: f64,
 ) -> String {
-    let mut new_index = vec![usize::MAX; disks.len()];
-    let mut kept: Vec<&SnapshotDisk> = Vec::with_capacity(disks.len());
-    for (k, d) in disks.iter().enumerate() {
-        if [d.x, d.y].iter().all(|v| v.is_finite()) {
-            new_index[k] = kept.len();
-            kept.push(d);
-        }
-    }
-    let lookup = |i: u32| {
-        new_index
-            .get(i as usize)
-            .copied()
-            .filter(|&k| k != usize::MAX)
-    };
+    let (kept, new_index) = kept_disks(disks, |d| [d.x, d.y].iter().all(|v| v.is_finite()));
+    let lookup = |i: u32| lookup(&new_index, i);
     let lines: Vec<(usize, usize, &SnapshotForce)> = forces
         .iter()
         .filter(|f| f.normal.is_finite() && f.shear.is_finite())
@@ -331,6 +310,31 @@ fn float_array<const N: usize>(s: &mut String, name: &str, tuples: impl Iterator
         }
     });
     close_array(s);
+}
+
+/// The disks a file can show (`ok`), and each disk's index among them (`usize::MAX` when left
+/// out), so a line whose end was left out is dropped instead of pointing at another disk.
+fn kept_disks(
+    disks: &[SnapshotDisk],
+    ok: impl Fn(&SnapshotDisk) -> bool,
+) -> (Vec<&SnapshotDisk>, Vec<usize>) {
+    let mut new_index = vec![usize::MAX; disks.len()];
+    let mut kept: Vec<&SnapshotDisk> = Vec::with_capacity(disks.len());
+    for (k, d) in disks.iter().enumerate() {
+        if ok(d) {
+            new_index[k] = kept.len();
+            kept.push(d);
+        }
+    }
+    (kept, new_index)
+}
+
+/// Disk `i`'s index among the kept ones, or None when it was left out.
+fn lookup(new_index: &[usize], i: u32) -> Option<usize> {
+    new_index
+        .get(i as usize)
+        .copied()
+        .filter(|&k| k != usize::MAX)
 }
 
 /// The line cells (two points each) and the end of the file, as both snapshot files end.
