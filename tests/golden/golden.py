@@ -236,6 +236,8 @@ TIMED_KEYS = ["wall_seconds", "particle_steps_per_second", "peak_memory_mb"]
 JSON_TIMED = re.compile(r'("(?:' + "|".join(TIMED_KEYS) + r')"\s*:\s*)-?[0-9.eE+-]+')
 TABLE_TIMED = re.compile(r"^(" + "|".join(TIMED_KEYS) + r")(\s+)\S+$", re.M)
 VERSION = re.compile(r'("[A-Za-z_]*version"\s*:\s*)"[^"]*"')
+# The same field inside report.html, where the settings' JSON is HTML-escaped.
+HTML_VERSION = re.compile(r'(&quot;[A-Za-z_]*version&quot;\s*:\s*)&quot;.*?&quot;')
 # Time taken in the human summaries: "packed 299 disks in 0.2 s", "14113 steps, 0.3 s on 2 thread(s)".
 SUMMARY_TIMED = re.compile(r"\b(in|steps,) [0-9.]+ s\b")
 
@@ -252,6 +254,7 @@ def normalise(data: bytes, run: Path) -> bytes:
     text = JSON_TIMED.sub(r'\1"<timed>"', text)
     text = TABLE_TIMED.sub(r"\1\2<timed>", text)
     text = VERSION.sub(r'\1"<version>"', text)
+    text = HTML_VERSION.sub(r"\1&quot;<version>&quot;", text)
     text = SUMMARY_TIMED.sub(r"\1 <timed> s", text)
     return text.encode("utf-8")
 

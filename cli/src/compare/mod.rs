@@ -201,8 +201,19 @@ pub struct CurveComparison {
     pub poisson: Option<Pair>,
 }
 
-/// Compares a measured curve with a model curve that covers at least its strain range.
+/// Compares a measured curve with a model curve that covers at least its strain range; a
+/// measured curve whose peak was not reached has its peak and later stages left out
+/// (compare's and calibrate's error, issue 28).
 pub fn compare_curve(m: &CurveTest, model: &[CurvePoint]) -> CurveComparison {
+    let mut c = compare_curve_whole(m, model);
+    peak::leave_out_unreached(m, &mut c);
+    c
+}
+
+/// [`compare_curve`] over every stage, reached peak or not: diagnose's pointwise score, whose
+/// own features flag a missing peak instead (leaving the stages out there moved its baseline
+/// and turned the shifted rolling campaign's decision to `undecided`).
+pub fn compare_curve_whole(m: &CurveTest, model: &[CurvePoint]) -> CurveComparison {
     let me: Vec<f64> = model.iter().map(|p| p.axial_strain).collect();
     let mq: Vec<f64> = model.iter().map(|p| p.q()).collect();
     let stage_of = stages(&m.q);
@@ -261,7 +272,7 @@ pub fn compare_curve(m: &CurveTest, model: &[CurvePoint]) -> CurveComparison {
     };
     let ms = summarise(&as_points(m.lateral.as_ref()));
     let ds = summarise(&model[..in_range]);
-    let mut c = CurveComparison {
+    CurveComparison {
         stage_errors,
         stage_points: counts,
         stage_of,
@@ -275,9 +286,7 @@ pub fn compare_curve(m: &CurveTest, model: &[CurvePoint]) -> CurveComparison {
             .lateral
             .as_ref()
             .map(|_| Pair::new(ms.poisson_ratio, ds.poisson_ratio)),
-    };
-    peak::leave_out_unreached(m, &mut c);
-    c
+    }
 }
 
 /// How the model is run for a comparison or a sweep (SI).

@@ -8,7 +8,7 @@
 //! kn/ks twice the truth).
 
 use crate::compare::campaign::CurveTest;
-use crate::compare::{compare_curve, interpolate, peak_index};
+use crate::compare::{compare_curve_whole, interpolate, peak_index};
 use crate::lab::triaxial::CurvePoint;
 use serde::{Deserialize, Serialize};
 
@@ -35,7 +35,7 @@ pub fn score(t: &CurveTest, model: &[CurvePoint]) -> Score {
 /// of twice the point count; q alone without a measured lateral strain), for a least-squares
 /// step on the model's knobs.
 pub fn assess(t: &CurveTest, model: &[CurvePoint]) -> (Score, Vec<f64>) {
-    let c = compare_curve(t, model);
+    let c = compare_curve_whole(t, model);
     // compare's scale: the measured q at its peak.
     let qp = t.q.get(peak_index(&t.q)).map_or(0.0, |q| q.abs());
     let q_scale = if qp > 0.0 { qp } else { 1.0 };
