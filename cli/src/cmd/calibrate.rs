@@ -8,8 +8,8 @@
 //! and carries on, so a resumed calibration writes the same bytes as one never stopped.
 
 use crate::args::{
-    output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelArgs,
-    OutputArgs, PrecisionArgs, ReplicaArgs, RunArgs, SpecimenArgs,
+    output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelRunArgs,
+    ReplicaArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -51,21 +51,10 @@ pub struct CalibrateArgs {
     /// Most evaluations (each one runs every test of the campaign).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output folder and --json.
+    /// Output, the starting model, threads and seed (tests run in parallel, one thread each),
+    /// precision, the specimen (loaded or packed once, the same for every evaluation).
     #[command(flatten)]
-    pub output: OutputArgs,
-    /// The starting model.
-    #[command(flatten)]
-    pub model: ModelArgs,
-    /// Threads (tests run in parallel, one thread each), seed.
-    #[command(flatten)]
-    pub run: RunArgs,
-    /// Precision of the kernel.
-    #[command(flatten)]
-    pub kernel: PrecisionArgs,
-    /// The specimen, loaded or packed once (the same for every evaluation).
-    #[command(flatten)]
-    pub specimen: SpecimenArgs,
+    pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
     #[command(flatten)]
     pub replicas: ReplicaArgs,
@@ -134,10 +123,10 @@ fn same_point(a: &[f64], b: &[f64]) -> bool {
 pub fn run(a: &CalibrateArgs) -> Result<()> {
     let c = &a.campaign;
     c.validate()?;
-    a.run.validate()?;
+    a.setup.run.validate()?;
     // `--effect NAME[=START]` asks for the effect to be fitted, from START (from 0, off, when
     // no value is given): it joins the `--fit` list, and START goes into the starting model.
-    let (mut model_args, mut fit) = (a.model.clone(), a.fit.clone());
+    let (mut model_args, mut fit) = (a.setup.model.clone(), a.fit.clone());
     if fit.is_empty() {
         fit = calibrate::DEFAULT_FIT
             .iter()
@@ -145,7 +134,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             .collect();
     }
     model_args.effects.clear();
-    for e in &a.model.effects {
+    for e in &a.setup.model.effects {
         let name = e.split_once('=').map_or(e.as_str(), |(n, _)| n).trim();
         if e.contains('=') {
             model_args.effects.push(e.clone());
@@ -194,11 +183,11 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         strain_rate: c.rate(),
         output_every: c.output_every,
         max_strain: c.max_strain,
-        precision: a.kernel.precision,
-        seed: a.run.seed,
-        threads: a.run.threads,
+        precision: a.setup.kernel.precision,
+        seed: a.setup.run.seed,
+        threads: a.setup.run.threads,
         specimens: Vec::new(),
-        json: a.output.json,
+        json: a.setup.output.json,
         stop_at_peak: a.stop_at_peak,
     };
     let measured = job.measured()?;
@@ -215,8 +204,8 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             ));
         }
     }
-    crate::compare::twhc::check_flags(&measured, &a.specimen)?;
-    let dir = output_dir(a.output.out.as_ref(), "calibrate")?;
+    crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
+    let dir = output_dir(a.setup.output.out.as_ref(), "calibrate")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
             "--out",
@@ -224,8 +213,11 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted calibration)",
         ));
     }
-    let specs = a.specimen.replicas(&start, &a.run, a.replicas.count)?;
-    crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;
+    let specs = a
+        .setup
+        .specimen
+        .replicas(&start, &a.setup.run, a.replicas.count)?;
+    crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
     job.specimens = specs.iter().map(|s| s.to_text()).collect();
     create_dir(&dir)?;
     write_replicas(&dir, &job.specimens)?;

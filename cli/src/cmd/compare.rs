@@ -1,8 +1,6 @@
 //! `dem-cli compare`: runs the model through every measured test and reports where it fails.
 
-use crate::args::{
-    output_dir, ModelArgs, OutputArgs, PrecisionArgs, ReplicaArgs, RunArgs, SpecimenArgs,
-};
+use crate::args::{output_dir, ModelRunArgs, ReplicaArgs, RunArgs};
 use crate::compare::campaign::Measured;
 use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
@@ -63,21 +61,10 @@ pub struct CompareArgs {
     /// The campaign and the model runs.
     #[command(flatten)]
     pub campaign: CampaignArgs,
-    /// Output folder and --json.
+    /// Output, material, threads and seed (tests run in parallel, one thread each),
+    /// precision, the specimen (one for every test).
     #[command(flatten)]
-    pub output: OutputArgs,
-    /// The material.
-    #[command(flatten)]
-    pub model: ModelArgs,
-    /// Threads (tests run in parallel, one thread each), seed.
-    #[command(flatten)]
-    pub run: RunArgs,
-    /// Precision of the kernel.
-    #[command(flatten)]
-    pub kernel: PrecisionArgs,
-    /// The specimen, loaded or packed (one for every test).
-    #[command(flatten)]
-    pub specimen: SpecimenArgs,
+    pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
     #[command(flatten)]
     pub replicas: ReplicaArgs,
@@ -109,25 +96,31 @@ pub fn check_rates(strain_rate: f64, output_every: f64, max_strain: f64) -> Resu
 pub fn run(a: &CompareArgs) -> Result<()> {
     let c = &a.campaign;
     c.validate()?;
-    a.run.validate()?;
-    let model = a.model.resolve()?;
+    a.setup.run.validate()?;
+    let model = a.setup.model.resolve()?;
     // Every file is read and checked before anything runs or any folder is made.
     let measured = campaign::read_all(&c.measured, &c.tests)?;
     let has_twhc = measured.iter().any(|m| matches!(m, Measured::Twhc(_)));
-    crate::compare::twhc::check_flags(&measured, &a.specimen)?;
-    let dir = output_dir(a.output.out.as_ref(), "compare")?;
-    let specs = a.specimen.replicas(&model, &a.run, a.replicas.count)?;
-    crate::compare::twhc::check_specimens(&measured, &specs, &a.specimen.specimen)?;
-    let settings = c.settings(&a.run, a.kernel.precision);
-    let pool = crate::args::thread_pool(a.run.threads)?;
+    crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
+    let dir = output_dir(a.setup.output.out.as_ref(), "compare")?;
+    let specs = a
+        .setup
+        .specimen
+        .replicas(&model, &a.setup.run, a.replicas.count)?;
+    crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
+    let settings = c.settings(&a.setup.run, a.setup.kernel.precision);
+    let pool = crate::args::thread_pool(a.setup.run.threads)?;
     eprintln!(
         "running the model for {} test(s) on {} specimen(s), {} run(s) at a time",
         measured.len(),
         specs.len(),
-        a.run.threads.min((measured.len() * specs.len()).max(1))
+        a.setup
+            .run
+            .threads
+            .min((measured.len() * specs.len()).max(1))
     );
     let annuli = if has_twhc {
-        crate::compare::twhc::annuli(&a.specimen, &model, &a.run, specs.len())?
+        crate::compare::twhc::annuli(&a.setup.specimen, &model, &a.setup.run, specs.len())?
     } else {
         Vec::new()
     };
@@ -151,16 +144,16 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         "strain_rate_per_s": c.rate(),
         "output_every": c.output_every,
         "max_strain_scalar_runs": c.max_strain,
-        "precision": a.kernel.precision.name(),
-        "threads": a.run.threads,
-        "seed": a.run.seed,
+        "precision": a.setup.kernel.precision.name(),
+        "threads": a.setup.run.threads,
+        "seed": a.setup.run.seed,
         "particles": specs[0].disks.len(),
         "porosity": crate::compare::mean_porosity(&specs),
         "replicas": specs.len(),
-        "specimen": if a.specimen.specimen.is_empty() {
+        "specimen": if a.setup.specimen.specimen.is_empty() {
             "packed by this run".to_string()
         } else {
-            a.specimen.specimen.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+            a.setup.specimen.specimen.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         },
         "measured": c.measured.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "twhc": has_twhc.then(|| serde_json::json!({
@@ -173,7 +166,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     });
     let (rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;
     let json = report::write_folder(&dir, &rep, &plots, &measured)?;
-    if a.output.json {
+    if a.setup.output.json {
         println!("{json}");
     } else {
         print!("{}", report::table(&rep));

@@ -6,8 +6,8 @@
 //! (docs/diagnosis.md).
 
 use crate::args::{
-    output_dir, parse_replicas, specimen_file, write_replicas, ModelArgs, OutputArgs,
-    PrecisionArgs, ReplicaArgs, RunArgs, SpecimenArgs, MAX_REPLICAS,
+    output_dir, parse_replicas, specimen_file, write_replicas, ModelRunArgs, ReplicaArgs,
+    MAX_REPLICAS,
 };
 use crate::calibrate;
 use crate::checkpoint::{self, Checkpoint};
@@ -57,21 +57,10 @@ pub struct DiagnoseArgs {
     /// Evaluations of the baseline calibration (each runs every test).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output folder and --json.
+    /// Output, the starting model, threads and seed (model runs in parallel, one thread
+    /// each), precision, the specimen (loaded or packed once, the same for every run).
     #[command(flatten)]
-    pub output: OutputArgs,
-    /// The starting model.
-    #[command(flatten)]
-    pub model: ModelArgs,
-    /// Threads (model runs in parallel, one thread each), seed.
-    #[command(flatten)]
-    pub run: RunArgs,
-    /// Precision of the kernel.
-    #[command(flatten)]
-    pub kernel: PrecisionArgs,
-    /// The specimen, loaded or packed once (the same for every run).
-    #[command(flatten)]
-    pub specimen: SpecimenArgs,
+    pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
     #[command(flatten)]
     pub replicas: ReplicaArgs,
@@ -137,8 +126,8 @@ pub const MIN_REPLICAS_WITHOUT_PRIOR: usize = 3;
 pub fn run(a: &DiagnoseArgs) -> Result<()> {
     let c = &a.campaign;
     c.validate()?;
-    a.run.validate()?;
-    let start = a.model.resolve()?;
+    a.setup.run.validate()?;
+    let start = a.setup.model.resolve()?;
     let base_knobs = calibrate::knobs(&[])?;
     for k in &base_knobs {
         k.check_start(&start)?;
@@ -180,12 +169,12 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         budget: a.budget,
         strain_rate: c.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE),
         output_every: c.output_every,
-        precision: a.kernel.precision,
-        seed: a.run.seed,
-        threads: a.run.threads,
+        precision: a.setup.kernel.precision,
+        seed: a.setup.run.seed,
+        threads: a.setup.run.threads,
         specimens: Vec::new(),
         pack_flags: None,
-        json: a.output.json,
+        json: a.setup.output.json,
         stop_after: a.stop_after,
         campaign_replicas: a.campaign_replicas,
         noise_prior: a.noise_prior,
@@ -199,7 +188,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         ));
     }
     let measured = job.measured()?;
-    crate::compare::twhc::check_flags(&measured, &a.specimen)?;
+    crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
     let tests = lab_tests(measured.clone())?;
     enough_features(&tests)?;
     if !a.no_next_test {
@@ -212,10 +201,13 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         )?;
     }
     let grid_twhc = job.grid.iter().any(|g| g.kind == TestKind::Twhc);
-    if grid_twhc && a.specimen.specimen.is_empty() {
-        twhc_resolution(a.specimen.packing.rmin, a.specimen.packing.rratio)?;
+    if grid_twhc && a.setup.specimen.specimen.is_empty() {
+        twhc_resolution(
+            a.setup.specimen.packing.rmin,
+            a.setup.specimen.packing.rratio,
+        )?;
     }
-    let dir = output_dir(a.output.out.as_ref(), "diagnose")?;
+    let dir = output_dir(a.setup.output.out.as_ref(), "diagnose")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
             "--out",
@@ -223,17 +215,21 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
             "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted diagnosis)",
         ));
     }
-    let sp = &a.specimen;
+    let sp = &a.setup.specimen;
     let replicas = match (a.replicas.count, sp.specimen.len()) {
         (Some(k), _) => Some(k),
         (None, 0) => {
-            let n = sp.packing.pack_config(&start, &a.run)?.disk_count().max(1);
+            let n = sp
+                .packing
+                .pack_config(&start, &a.setup.run)?
+                .disk_count()
+                .max(1);
             Some(((REPLICA_DISKS as f64 / n as f64).round() as usize).clamp(1, MAX_REPLICAS))
         }
         (None, _) => None,
     };
     job.specimens = sp
-        .replicas(&start, &a.run, replicas)?
+        .replicas(&start, &a.setup.run, replicas)?
         .iter()
         .map(|s| s.to_text())
         .collect();

@@ -10,9 +10,7 @@
 //! never stopped. A value that goes unstable is kept as far as it is valid and does not stop
 //! the others; the sweep then exits with code 3.
 
-use crate::args::{
-    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
-};
+use crate::args::{output_dir, ControlArgs, ModelRunArgs};
 use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
 use crate::error::{CliError, Result};
@@ -55,21 +53,10 @@ pub struct SweepArgs {
     /// Axial strain between curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
-    /// Output folder and --json.
+    /// Output, the material the parameter is varied on, threads and seed (values run in
+    /// parallel, one thread each), precision, the specimen (one for every value).
     #[command(flatten)]
-    pub output: OutputArgs,
-    /// The material the parameter is varied on.
-    #[command(flatten)]
-    pub model: ModelArgs,
-    /// Threads (values run in parallel, one thread each), seed.
-    #[command(flatten)]
-    pub run: RunArgs,
-    /// Precision of the kernel.
-    #[command(flatten)]
-    pub kernel: PrecisionArgs,
-    /// The specimen, loaded or packed (one for every value).
-    #[command(flatten)]
-    pub specimen: SpecimenArgs,
+    pub setup: ModelRunArgs,
     /// Checkpoints (each value's, every STEPS of its own steps) and the time step's safety
     /// factor.
     #[command(flatten)]
@@ -211,9 +198,9 @@ pub fn run(a: &SweepArgs) -> Result<()> {
     if !(a.confining.is_finite() && (0.0..=1000.0).contains(&a.confining)) {
         return Err(CliError::bad("--confining (MPa)", a.confining, "[0, 1000]"));
     }
-    a.run.validate()?;
+    a.setup.run.validate()?;
     a.control.validate()?;
-    let base = a.model.resolve()?;
+    let base = a.setup.model.resolve()?;
     let (names, values) = parse_param(&a.param)?;
     let mut models = Vec::new();
     for &v in &values {
@@ -225,8 +212,8 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         models.push(m);
     }
     let label = names.join("+");
-    let dir = output_dir(a.output.out.as_ref(), &format!("sweep-{label}"))?;
-    let (spec, _) = a.specimen.obtain(&base, &a.run)?;
+    let dir = output_dir(a.setup.output.out.as_ref(), &format!("sweep-{label}"))?;
+    let (spec, _) = a.setup.specimen.obtain(&base, &a.setup.run)?;
     let job = Job {
         kind: if a.confining == 0.0 {
             "uniaxial"
@@ -245,7 +232,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             max_strain: a.max_strain,
             output_every: a.output_every,
             threads: 1,
-            seed: a.run.seed,
+            seed: a.setup.run.seed,
             snapshots: 0,
             cycles: Default::default(),
             loading,
@@ -254,9 +241,9 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             dt_safety: a.control.dt_safety,
             ..Controls::default()
         },
-        threads: a.run.threads,
-        precision: a.kernel.precision,
-        json: a.output.json,
+        threads: a.setup.run.threads,
+        precision: a.setup.kernel.precision,
+        json: a.setup.output.json,
         specimen: spec.to_text(),
         checkpoint_every: a.control.checkpoint_every,
     };
