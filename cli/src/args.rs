@@ -277,26 +277,27 @@ pub struct OutputArgs {
     pub json: bool,
 }
 
-/// The flags of a command that runs lab tests on a model it is given or fits (compare,
-/// calibrate, diagnose, sweep): where it writes, the material, threads and seed, the kernel's
-/// precision and the specimen. One group, so each command flattens it once and no command
-/// lists a flag of it that it ignores.
+/// The flags of every command that runs lab tests on a model (triaxial, uniaxial, twhc,
+/// compare, calibrate, diagnose, sweep): the material (or the model a fit starts from),
+/// threads and seed, the kernel's precision and the specimen. One group, flattened once by
+/// each command; recorded flat in a run's `settings`.
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct ModelRunArgs {
-    /// Output folder and --json.
-    #[command(flatten)]
-    pub output: OutputArgs,
     /// The material, or the model a fit starts from.
     #[command(flatten)]
+    #[serde(flatten)]
     pub model: ModelArgs,
     /// Threads (runs in parallel, one thread each) and seed.
     #[command(flatten)]
+    #[serde(flatten)]
     pub run: RunArgs,
     /// Precision of the kernel.
     #[command(flatten)]
+    #[serde(flatten)]
     pub kernel: PrecisionArgs,
-    /// The specimen, loaded or packed once (the same for every run).
+    /// The specimen, loaded or packed.
     #[command(flatten)]
+    #[serde(flatten)]
     pub specimen: SpecimenArgs,
 }
 

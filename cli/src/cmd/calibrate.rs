@@ -9,7 +9,7 @@
 
 use crate::args::{
     output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelRunArgs,
-    ReplicaArgs,
+    OutputArgs, ReplicaArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -51,8 +51,10 @@ pub struct CalibrateArgs {
     /// Most evaluations (each one runs every test of the campaign).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output, the starting model, threads and seed (tests run in parallel, one thread each),
-    /// precision, the specimen (loaded or packed once, the same for every evaluation).
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
@@ -187,7 +189,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         seed: a.setup.run.seed,
         threads: a.setup.run.threads,
         specimens: Vec::new(),
-        json: a.setup.output.json,
+        json: a.output.json,
         stop_at_peak: a.stop_at_peak,
     };
     let measured = job.measured()?;
@@ -205,7 +207,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         }
     }
     crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
-    let dir = output_dir(a.setup.output.out.as_ref(), "calibrate")?;
+    let dir = output_dir(a.output.out.as_ref(), "calibrate")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
             "--out",

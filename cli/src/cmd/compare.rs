@@ -1,6 +1,6 @@
 //! `dem-cli compare`: runs the model through every measured test and reports where it fails.
 
-use crate::args::{output_dir, ModelRunArgs, ReplicaArgs, RunArgs};
+use crate::args::{output_dir, ModelRunArgs, OutputArgs, ReplicaArgs, RunArgs};
 use crate::compare::campaign::Measured;
 use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
@@ -61,8 +61,10 @@ pub struct CompareArgs {
     /// The campaign and the model runs.
     #[command(flatten)]
     pub campaign: CampaignArgs,
-    /// Output, material, threads and seed (tests run in parallel, one thread each),
-    /// precision, the specimen (one for every test).
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
@@ -102,7 +104,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     let measured = campaign::read_all(&c.measured, &c.tests)?;
     let has_twhc = measured.iter().any(|m| matches!(m, Measured::Twhc(_)));
     crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
-    let dir = output_dir(a.setup.output.out.as_ref(), "compare")?;
+    let dir = output_dir(a.output.out.as_ref(), "compare")?;
     let specs = a
         .setup
         .specimen
@@ -166,7 +168,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     });
     let (rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;
     let json = report::write_folder(&dir, &rep, &plots, &measured)?;
-    if a.setup.output.json {
+    if a.output.json {
         println!("{json}");
     } else {
         print!("{}", report::table(&rep));

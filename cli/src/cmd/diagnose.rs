@@ -6,8 +6,8 @@
 //! (docs/diagnosis.md).
 
 use crate::args::{
-    output_dir, parse_replicas, specimen_file, write_replicas, ModelRunArgs, ReplicaArgs,
-    MAX_REPLICAS,
+    output_dir, parse_replicas, specimen_file, write_replicas, ModelRunArgs, OutputArgs,
+    ReplicaArgs, MAX_REPLICAS,
 };
 use crate::calibrate;
 use crate::checkpoint::{self, Checkpoint};
@@ -57,8 +57,10 @@ pub struct DiagnoseArgs {
     /// Evaluations of the baseline calibration (each runs every test).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output, the starting model, threads and seed (model runs in parallel, one thread
-    /// each), precision, the specimen (loaded or packed once, the same for every run).
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
@@ -174,7 +176,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         threads: a.setup.run.threads,
         specimens: Vec::new(),
         pack_flags: None,
-        json: a.setup.output.json,
+        json: a.output.json,
         stop_after: a.stop_after,
         campaign_replicas: a.campaign_replicas,
         noise_prior: a.noise_prior,
@@ -207,7 +209,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
             a.setup.specimen.packing.rratio,
         )?;
     }
-    let dir = output_dir(a.setup.output.out.as_ref(), "diagnose")?;
+    let dir = output_dir(a.output.out.as_ref(), "diagnose")?;
     if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
         return Err(CliError::bad(
             "--out",

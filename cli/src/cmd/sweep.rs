@@ -10,7 +10,7 @@
 //! never stopped. A value that goes unstable is kept as far as it is valid and does not stop
 //! the others; the sweep then exits with code 3.
 
-use crate::args::{output_dir, ControlArgs, ModelRunArgs};
+use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
 use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
 use crate::error::{CliError, Result};
@@ -53,8 +53,10 @@ pub struct SweepArgs {
     /// Axial strain between curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
-    /// Output, the material the parameter is varied on, threads and seed (values run in
-    /// parallel, one thread each), precision, the specimen (one for every value).
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
+    /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     pub setup: ModelRunArgs,
     /// Checkpoints (each value's, every STEPS of its own steps) and the time step's safety
@@ -212,7 +214,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         models.push(m);
     }
     let label = names.join("+");
-    let dir = output_dir(a.setup.output.out.as_ref(), &format!("sweep-{label}"))?;
+    let dir = output_dir(a.output.out.as_ref(), &format!("sweep-{label}"))?;
     let (spec, _) = a.setup.specimen.obtain(&base, &a.setup.run)?;
     let job = Job {
         kind: if a.confining == 0.0 {
@@ -243,7 +245,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         },
         threads: a.setup.run.threads,
         precision: a.setup.kernel.precision,
-        json: a.setup.output.json,
+        json: a.output.json,
         specimen: spec.to_text(),
         checkpoint_every: a.control.checkpoint_every,
     };

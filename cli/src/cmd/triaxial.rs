@@ -5,9 +5,7 @@
 //! `--checkpoint-every` steps and on Ctrl-C. A resumed run continues from the checkpoint's
 //! exact step and writes the same bytes as a run never stopped, `wall_seconds` apart.
 
-use crate::args::{
-    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
-};
+use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
@@ -75,22 +73,10 @@ pub struct TestArgs {
     /// run's (flags that contradict them are refused); the loading flags are this run's.
     #[arg(long, value_name = "FILE")]
     pub from_state: Option<std::path::PathBuf>,
-    /// The material.
+    /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     #[serde(flatten)]
-    pub model: ModelArgs,
-    /// Threads, seed.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub run: RunArgs,
-    /// Precision of the kernel.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub kernel: PrecisionArgs,
-    /// The specimen, loaded or packed.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub specimen: SpecimenArgs,
+    pub setup: ModelRunArgs,
     /// Checkpoints and the time step's safety factor.
     #[command(flatten)]
     #[serde(flatten)]
@@ -234,9 +220,9 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         return Err(CliError::bad("--snapshots", a.snapshots, "0 to 1000"));
     }
     let cycles = a.cycles()?;
-    a.run.validate()?;
+    a.setup.run.validate()?;
     a.control.validate()?;
-    let model = a.model.resolve()?;
+    let model = a.setup.model.resolve()?;
     let label = if name == "uniaxial" {
         "uniaxial".to_string()
     } else {
@@ -252,7 +238,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             Specimen::parse(&k.setup.specimen, "the kept state's specimen")?,
             false,
         ),
-        None => a.specimen.obtain(&model, &a.run)?,
+        None => a.setup.specimen.obtain(&model, &a.setup.run)?,
     };
     let mut job = Job {
         name: name.to_string(),
@@ -263,8 +249,8 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             strain_rate,
             max_strain: a.max_strain,
             output_every: a.output_every,
-            threads: a.run.threads,
-            seed: a.run.seed,
+            threads: a.setup.run.threads,
+            seed: a.setup.run.seed,
             snapshots: a.snapshots,
             cycles,
             loading,
@@ -275,7 +261,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             ..Controls::default()
         },
         json: a.output.json,
-        setup: RunSetup::start(&a.kernel, &a.control, model, &spec, packed),
+        setup: RunSetup::start(&a.setup.kernel, &a.control, model, &spec, packed),
         settings: crate::output::summary::settings(a, (name == "triaxial").then_some(confining))?,
         keep_state: a.keep_state,
         from_state: a.from_state.clone(),
@@ -291,8 +277,8 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
 /// The job that kept the state at `path`, checked against this run's flags: a kept state
 /// fixes the specimen, the model, the confining stress, the precision and the time step.
 fn kept_job(path: &Path, a: &TestArgs, confining: f64) -> Result<Job> {
-    let m = &a.model;
-    if !a.specimen.specimen.is_empty()
+    let m = &a.setup.model;
+    if !a.setup.specimen.specimen.is_empty()
         || m.material.material.is_some()
         || m.material.model.is_some()
         || !m.material.sets.is_empty()
@@ -319,10 +305,10 @@ fn kept_job(path: &Path, a: &TestArgs, confining: f64) -> Result<Job> {
             &why(format!("{}", k.confining_mpa)),
         ));
     }
-    if a.kernel.precision != k.setup.precision {
+    if a.setup.kernel.precision != k.setup.precision {
         return Err(CliError::bad(
             "--precision",
-            a.kernel.precision.name(),
+            a.setup.kernel.precision.name(),
             &why(k.setup.precision.name().to_string()),
         ));
     }

@@ -3,9 +3,7 @@
 //! test of a rectangle with a central hole); flags, the checkpointed run, and the outputs
 //! (`curve.csv`, `summary.json`, `plot.svg`, `damage.svg`, `broken_bonds.csv`).
 
-use crate::args::{
-    output_dir, ControlArgs, ModelArgs, OutputArgs, PrecisionArgs, RunArgs, SpecimenArgs,
-};
+use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{Controls, TriaxialConfig, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
@@ -81,22 +79,10 @@ pub struct TwhcArgs {
     #[command(flatten)]
     #[serde(flatten)]
     pub output: OutputArgs,
-    /// The material.
+    /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     #[serde(flatten)]
-    pub model: ModelArgs,
-    /// Threads, seed.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub run: RunArgs,
-    /// Precision of the kernel.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub kernel: PrecisionArgs,
-    /// The specimen: a rectangular block (cut here) or an annulus file; packed if none.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub specimen: SpecimenArgs,
+    pub setup: ModelRunArgs,
     /// Checkpoints and the time step's safety factor.
     #[command(flatten)]
     #[serde(flatten)]
@@ -249,7 +235,12 @@ fn validate(a: &TwhcArgs) -> Result<()> {
             }
         }
         Geometry::Plate => {
-            let side = a.specimen.packing.width.min(a.specimen.packing.height);
+            let side = a
+                .setup
+                .specimen
+                .packing
+                .width
+                .min(a.setup.specimen.packing.height);
             if a.borehole >= side {
                 return Err(CliError::bad(
                     "--borehole (mm)",
@@ -272,26 +263,26 @@ fn validate(a: &TwhcArgs) -> Result<()> {
             in_range("--max-strain", max, 0.0, 0.5)?;
         }
     }
-    a.run.validate()?;
+    a.setup.run.validate()?;
     a.control.validate()
 }
 
 /// The specimen of the test: the given file (a block is cut, an annulus used as it is) or a
 /// packed block, cut.
 fn specimen(a: &TwhcArgs, model: &Model) -> Result<(Specimen, bool)> {
-    if a.specimen.specimen.is_empty() {
+    if a.setup.specimen.specimen.is_empty() {
         check_hole(
             a.borehole,
-            a.specimen.packing.rmin,
-            a.specimen.packing.rratio,
+            a.setup.specimen.packing.rmin,
+            a.setup.specimen.packing.rratio,
         )?;
     }
-    let mut block_args = a.specimen.clone();
+    let mut block_args = a.setup.specimen.clone();
     if a.geometry == Geometry::Annulus {
         block_args.packing.width = a.outer;
         block_args.packing.height = a.outer;
     }
-    let (block, packed) = block_args.obtain(model, &a.run)?;
+    let (block, packed) = block_args.obtain(model, &a.setup.run)?;
     let spec = match (a.geometry, block.shape) {
         (Geometry::Annulus, Shape::Annulus { .. }) => block,
         (Geometry::Annulus, Shape::Rectangle { .. }) => {
@@ -315,7 +306,7 @@ fn hole_of(a: &TwhcArgs, spec: &Specimen) -> f64 {
 pub fn run(a: &TwhcArgs) -> Result<()> {
     let started = Instant::now();
     validate(a)?;
-    let model = a.model.resolve()?;
+    let model = a.setup.model.resolve()?;
     let label = match a.geometry {
         Geometry::Annulus => "twhc".to_string(),
         Geometry::Plate => format!(
@@ -337,8 +328,8 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         hold_time: a.hold_time,
         output_every: a.output_every * 1e6,
         borehole: borehole * 1e-3,
-        threads: a.run.threads,
-        seed: a.run.seed,
+        threads: a.setup.run.threads,
+        seed: a.setup.run.seed,
         dt_safety: a.control.dt_safety,
     };
     let plate = (a.geometry == Geometry::Plate).then(|| {
@@ -348,8 +339,8 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
                 strain_rate: a.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE),
                 max_strain: a.max_strain.unwrap_or(DEFAULT_MAX_STRAIN),
                 output_every: 1e-4,
-                threads: a.run.threads,
-                seed: a.run.seed,
+                threads: a.setup.run.threads,
+                seed: a.setup.run.seed,
                 snapshots: 0,
                 cycles: Default::default(),
                 loading: Default::default(),
@@ -368,7 +359,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         cfg,
         plate,
         json: a.output.json,
-        setup: RunSetup::start(&a.kernel, &a.control, model, &spec, packed),
+        setup: RunSetup::start(&a.setup.kernel, &a.control, model, &spec, packed),
         settings: crate::output::summary::settings(a, None)?,
     };
     crate::run::execute(&dir, job, spec, None, started)
