@@ -73,6 +73,36 @@ pub fn accepted() -> String {
         .join(", ")
 }
 
+/// Largest evaluation budget of a calibration (calibrate's, and diagnose's baseline).
+pub const MAX_BUDGET: usize = 10_000;
+
+/// The knobs of `fit` ([`knobs`]), each checked at `start`, with `budget` checked against
+/// COBYLA's first simplex (the knobs + 2 evaluations) and [`MAX_BUDGET`]. `what` names the
+/// calibration in the message.
+pub fn knobs_within_budget(
+    fit: &[String],
+    start: &Model,
+    budget: usize,
+    what: &str,
+) -> Result<Vec<Knob>> {
+    let knobs = knobs(fit)?;
+    for k in &knobs {
+        k.check_start(start)?;
+    }
+    let least = knobs.len() + 2;
+    if !(least..=MAX_BUDGET).contains(&budget) {
+        return Err(CliError::bad(
+            "--budget",
+            budget,
+            &format!(
+                "{least} to {MAX_BUDGET} evaluations ({what} moves {} knob(s); COBYLA's first simplex needs the knobs + 2)",
+                knobs.len()
+            ),
+        ));
+    }
+    Ok(knobs)
+}
+
 /// The knobs for `--fit p1,p2,...` (the default set when `fit` is empty).
 pub fn knobs(fit: &[String]) -> Result<Vec<Knob>> {
     let names: Vec<&str> = if fit.is_empty() {

@@ -223,6 +223,43 @@ pub fn remove(dir: &Path) -> Result<()> {
     remove_part(dir, FILE)
 }
 
+/// Refuses an `--out` that already holds files, for the commands that keep their cache of
+/// model runs in their folder (calibrate, diagnose: a start there would mix two runs' caches).
+/// `what` names the interrupted work `resume` would continue.
+pub fn require_empty(dir: &Path, what: &str) -> Result<()> {
+    if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
+        return Err(CliError::bad(
+            "--out",
+            dir.display(),
+            &format!(
+                "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted {what})"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// What a cached command (calibrate, diagnose) resumes from: its configuration and the cache
+/// of the runs it finished (`unit`s, named in the messages), read from checkpoint `c` of `dir`
+/// with the partial files of the runs in flight removed. The command then replays from the
+/// start, taking each cached result instead of running it again.
+pub fn resume_cache<J: DeserializeOwned, C: DeserializeOwned>(
+    dir: &Path,
+    c: &Checkpoint,
+    command: &str,
+    unit: &str,
+) -> Result<(J, Vec<C>)> {
+    let job: J = decode(&c.config, "configuration")?;
+    let cache: Vec<C> = decode(&c.driver, &format!("{unit} cache"))?;
+    clean_temporaries(dir)?;
+    eprintln!(
+        "resuming {command} in {}: {} {unit}(s) cached, replaying",
+        dir.display(),
+        cache.len()
+    );
+    Ok((job, cache))
+}
+
 /// Removes temporary files that a kill during an atomic write left in `dir` (never a real
 /// output: those appear only by rename, complete).
 pub fn clean_temporaries(dir: &Path) -> Result<()> {

@@ -17,6 +17,23 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
+/// The [`LabJob`] accessors of a Job that keeps its flags in `cfg` (with `threads`) and its
+/// [`RunSetup`] in `setup`, as triaxial's and twhc's do: written once here, not per command.
+macro_rules! cfg_threads_and_setup {
+    () => {
+        fn threads(&self) -> usize {
+            self.cfg.threads
+        }
+        fn setup(&self) -> &$crate::run::RunSetup {
+            &self.setup
+        }
+        fn setup_mut(&mut self) -> &mut $crate::run::RunSetup {
+            &mut self.setup
+        }
+    };
+}
+pub(crate) use cfg_threads_and_setup;
+
 /// A command's configuration, saved as each checkpoint's `config` so that `resume` needs
 /// nothing else.
 pub trait LabJob: Serialize + DeserializeOwned + Clone + Sync {

@@ -9,7 +9,7 @@
 
 use crate::args::{
     output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelRunArgs,
-    OutputArgs, ReplicaArgs,
+    OutputArgs,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
@@ -28,8 +28,7 @@ use std::path::Path;
 /// Default evaluation budget: enough for COBYLA to settle five knobs (its first simplex takes
 /// six evaluations) on a smooth objective.
 pub const DEFAULT_BUDGET: usize = 40;
-/// Largest budget accepted.
-pub const MAX_BUDGET: usize = 10_000;
+pub use crate::calibrate::MAX_BUDGET;
 /// COBYLA's first step, in the unit box: a tenth of each knob's range (a factor of 1.7 for
 /// a modulus, 0.3 for kn/ks).
 const RHO_BEGIN: f64 = 0.1;
@@ -43,6 +42,9 @@ pub struct CalibrateArgs {
     /// The campaign and the model runs.
     #[command(flatten)]
     pub campaign: CampaignArgs,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The parameters to fit, comma-separated (default emod,kratio,pb_ten,pb_coh,fric; emod
     /// moves pb_emod and kratio moves pb_kratio with it). Effects may be named too; every
     /// `--effect NAME[=START]` given here is fitted as well, from START (default 0).
@@ -51,15 +53,9 @@ pub struct CalibrateArgs {
     /// Most evaluations (each one runs every test of the campaign).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output folder and --json.
-    #[command(flatten)]
-    pub output: OutputArgs,
     /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     pub setup: ModelRunArgs,
-    /// Specimens each model run is averaged over.
-    #[command(flatten)]
-    pub replicas: ReplicaArgs,
     /// End every compression run once its peak is confirmed (the curve 0.1 % of axial strain
     /// below it), about 40 % fewer steps, for campaigns of pre-peak curves and of properties up
     /// to the peak; refused when a measured curve goes past its peak or a residual stress is
@@ -159,21 +155,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         }
     }
     let start = model_args.resolve()?;
-    let knobs = calibrate::knobs(&fit)?;
-    for k in &knobs {
-        k.check_start(&start)?;
-    }
-    let least = knobs.len() + 2;
-    if !(least..=MAX_BUDGET).contains(&a.budget) {
-        return Err(CliError::bad(
-            "--budget",
-            a.budget,
-            &format!(
-                "{least} to {MAX_BUDGET} evaluations (at least the {} knob(s) + 2: COBYLA's first simplex)",
-                knobs.len()
-            ),
-        ));
-    }
+    let knobs = calibrate::knobs_within_budget(&fit, &start, a.budget, "the calibration")?;
     // Absolute paths, so the reports and a resume from elsewhere name the same files.
     let files = campaign::fingerprint(&c.measured)?;
     let mut job = Job {
@@ -208,17 +190,11 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     }
     crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
     let dir = output_dir(a.output.out.as_ref(), "calibrate")?;
-    if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
-        return Err(CliError::bad(
-            "--out",
-            dir.display(),
-            "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted calibration)",
-        ));
-    }
+    checkpoint::require_empty(&dir, "calibration")?;
     let specs = a
         .setup
         .specimen
-        .replicas(&start, &a.setup.run, a.replicas.count)?;
+        .replicas(&start, &a.setup.run, a.campaign.replicas.count)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
     job.specimens = specs.iter().map(|s| s.to_text()).collect();
     create_dir(&dir)?;
@@ -228,14 +204,8 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
 
 /// Continues the calibration checkpointed in `dir`.
 pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
-    let job: Job = checkpoint::decode(&c.config, "configuration")?;
-    let cache: Vec<Evaluation> = checkpoint::decode(&c.driver, "evaluation cache")?;
-    checkpoint::clean_temporaries(dir)?;
-    eprintln!(
-        "resuming calibrate in {}: {} evaluation(s) cached, replaying the optimiser",
-        dir.display(),
-        cache.len()
-    );
+    let (job, cache): (Job, Vec<Evaluation>) =
+        checkpoint::resume_cache(dir, &c, "calibrate", "evaluation")?;
     execute(dir, &job, cache)
 }
 

@@ -8,8 +8,8 @@ use crate::lab::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::lab::Precision;
 use std::path::PathBuf;
 
-/// The campaign and how the model is run through it: the flags `compare` and `calibrate`
-/// share.
+/// The campaign and how the model is run through it: the flags `compare`, `calibrate` and
+/// `diagnose` share.
 #[derive(clap::Args, Debug, Clone)]
 pub struct CampaignArgs {
     /// A campaign (curves) or a scalar table (docs/compare.md); repeatable.
@@ -30,6 +30,9 @@ pub struct CampaignArgs {
     /// measurement).
     #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
     pub max_strain: f64,
+    /// Specimens each model run is averaged over.
+    #[command(flatten)]
+    pub replicas: ReplicaArgs,
 }
 
 impl CampaignArgs {
@@ -67,9 +70,6 @@ pub struct CompareArgs {
     /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     pub setup: ModelRunArgs,
-    /// Specimens each model run is averaged over.
-    #[command(flatten)]
-    pub replicas: ReplicaArgs,
 }
 
 /// Checks the run flags shared by `compare` and `sweep`.
@@ -108,7 +108,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     let specs = a
         .setup
         .specimen
-        .replicas(&model, &a.setup.run, a.replicas.count)?;
+        .replicas(&model, &a.setup.run, a.campaign.replicas.count)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
     let settings = c.settings(&a.setup.run, a.setup.kernel.precision);
     let pool = crate::args::thread_pool(a.setup.run.threads)?;

@@ -7,7 +7,7 @@
 
 use crate::args::{
     output_dir, parse_replicas, specimen_file, write_replicas, ModelRunArgs, OutputArgs,
-    ReplicaArgs, MAX_REPLICAS,
+    MAX_REPLICAS,
 };
 use crate::calibrate;
 use crate::checkpoint::{self, Checkpoint};
@@ -35,8 +35,6 @@ pub use crate::diagnose::job::{NoisePrior, StopAfter};
 
 /// Default budget of the baseline's calibration (five knobs).
 pub const DEFAULT_BUDGET: usize = 20;
-/// Largest budget accepted.
-pub const MAX_BUDGET: usize = 10_000;
 /// Without `--replicas`, a packed diagnosis averages enough specimens to hold about this
 /// many disks in all (4 at Rmin 2.0 mm, 1 at Rmin 1.0 mm): at 300 disks one packing's curve
 /// scatters about the expected curve by more than most effects move it (docs/diagnosis.md).
@@ -50,6 +48,9 @@ pub struct DiagnoseArgs {
     /// and the model runs.
     #[command(flatten)]
     pub campaign: CampaignArgs,
+    /// Output folder and --json.
+    #[command(flatten)]
+    pub output: OutputArgs,
     /// The effects to try, comma-separated (default: every registered effect; `dem-cli
     /// effects` lists them).
     #[arg(long, value_name = "E1,E2,...", value_delimiter = ',')]
@@ -57,15 +58,9 @@ pub struct DiagnoseArgs {
     /// Evaluations of the baseline calibration (each runs every test).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// Output folder and --json.
-    #[command(flatten)]
-    pub output: OutputArgs,
     /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
     pub setup: ModelRunArgs,
-    /// Specimens each model run is averaged over.
-    #[command(flatten)]
-    pub replicas: ReplicaArgs,
     /// Stop early: `start` once the starting model's error on the campaign is known (a few
     /// model runs: how well does this model fit?), `baseline` once the baseline is
     /// calibrated. diagnose.json then has the `baseline` block so far and `stopped_after`.
@@ -130,19 +125,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
     c.validate()?;
     a.setup.run.validate()?;
     let start = a.setup.model.resolve()?;
-    let base_knobs = calibrate::knobs(&[])?;
-    for k in &base_knobs {
-        k.check_start(&start)?;
-    }
-    // An effect's calibration moves the base knobs and its value.
-    let least = base_knobs.len() + 2;
-    if !(least..=MAX_BUDGET).contains(&a.budget) {
-        return Err(CliError::bad(
-            "--budget",
-            a.budget,
-            &format!("{least} to {MAX_BUDGET} evaluations (the baseline's calibration moves {} knobs; COBYLA's first simplex needs knobs + 2)", base_knobs.len()),
-        ));
-    }
+    // The baseline's calibration moves the base knobs (an effect's, those and its value).
+    calibrate::knobs_within_budget(&[], &start, a.budget, "the baseline's calibration")?;
     let names: Vec<&str> = EFFECTS.iter().map(|d| d.name).collect();
     let mut candidates: Vec<String> = Vec::new();
     for n in &a.candidates {
@@ -210,15 +194,9 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         )?;
     }
     let dir = output_dir(a.output.out.as_ref(), "diagnose")?;
-    if dir.read_dir().is_ok_and(|mut d| d.next().is_some()) {
-        return Err(CliError::bad(
-            "--out",
-            dir.display(),
-            "a new or empty folder (this one holds files; `dem-cli resume DIR` continues an interrupted diagnosis)",
-        ));
-    }
+    checkpoint::require_empty(&dir, "diagnosis")?;
     let sp = &a.setup.specimen;
-    let replicas = match (a.replicas.count, sp.specimen.len()) {
+    let replicas = match (a.campaign.replicas.count, sp.specimen.len()) {
         (Some(k), _) => Some(k),
         (None, 0) => {
             let n = sp
@@ -264,14 +242,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
 
 /// Continues the diagnosis checkpointed in `dir`.
 pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
-    let job: Job = checkpoint::decode(&c.config, "configuration")?;
-    let cache: Vec<Entry> = checkpoint::decode(&c.driver, "model-run cache")?;
-    checkpoint::clean_temporaries(dir)?;
-    eprintln!(
-        "resuming diagnose in {}: {} model run(s) cached, replaying",
-        dir.display(),
-        cache.len()
-    );
+    let (job, cache): (Job, Vec<Entry>) =
+        checkpoint::resume_cache(dir, &c, "diagnose", "model run")?;
     execute(dir, &job, cache)
 }
 

@@ -331,15 +331,7 @@ impl LabJob for Job {
     fn command(&self) -> &str {
         &self.name
     }
-    fn threads(&self) -> usize {
-        self.cfg.threads
-    }
-    fn setup(&self) -> &RunSetup {
-        &self.setup
-    }
-    fn setup_mut(&mut self) -> &mut RunSetup {
-        &mut self.setup
-    }
+    crate::run::cfg_threads_and_setup!();
 
     fn drive<R: Real, E: EffectSet<R>>(run: &Run<'_, Job>, from: Option<Saved>) -> Result<()> {
         let (dir, job, spec) = (run.dir, run.job, run.spec);

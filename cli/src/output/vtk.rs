@@ -93,19 +93,11 @@ pub fn vtp(disks: &[SnapshotDisk], bonds: &[SnapshotBond], time: f64) -> String 
     s.push_str("      </PointData>\n");
 
     s.push_str("      <CellData Scalars=\"bond_kind\">\n");
-    open_array(&mut s, "UInt8", "bond_kind", 1);
     let kinds = (0..kept.len())
         .map(|_| VERT_KIND)
         .chain(lines.iter().map(|l| l.2));
-    push_rows(&mut s, kinds, 32, |s, k| {
-        let _ = write!(s, "{k}");
-    });
-    close_array(&mut s);
-    s.push_str("      </CellData>\n");
-
-    s.push_str("      <Points>\n");
-    float_array(&mut s, "Points", kept.iter().map(|d| [d.x, d.y, 0.0]));
-    s.push_str("      </Points>\n");
+    u8_array(&mut s, "bond_kind", kinds);
+    cells_end_and_points(&mut s, kept.iter().map(|d| [d.x, d.y, 0.0]));
 
     s.push_str("      <Verts>\n");
     int_array(&mut s, "connectivity", 0..kept.len());
@@ -199,20 +191,8 @@ pub fn forces_vtp(
     s.push_str("      <CellData Scalars=\"normal_force\">\n");
     float_array(&mut s, "normal_force", lines.iter().map(|l| [l.2.normal]));
     float_array(&mut s, "shear_force", lines.iter().map(|l| [l.2.shear]));
-    open_array(&mut s, "UInt8", "bonded", 1);
-    push_rows(
-        &mut s,
-        lines.iter().map(|l| u8::from(l.2.bonded)),
-        32,
-        |s, k| {
-            let _ = write!(s, "{k}");
-        },
-    );
-    close_array(&mut s);
-    s.push_str("      </CellData>\n");
-    s.push_str("      <Points>\n");
-    float_array(&mut s, "Points", kept.iter().map(|d| [d.x, d.y, 0.0]));
-    s.push_str("      </Points>\n");
+    u8_array(&mut s, "bonded", lines.iter().map(|l| u8::from(l.2.bonded)));
+    cells_end_and_points(&mut s, kept.iter().map(|d| [d.x, d.y, 0.0]));
     lines_and_close(&mut s, lines.iter().map(|l| (l.0, l.1)));
     s
 }
@@ -265,6 +245,35 @@ fn open_array(s: &mut String, ty: &str, name: &str, components: usize) {
         let _ = write!(s, " NumberOfComponents=\"{components}\"");
     }
     s.push_str(" format=\"ascii\">\n");
+}
+
+/// A one-component UInt8 array (bond kinds, flags), 32 to a row.
+fn u8_array(s: &mut String, name: &str, values: impl Iterator<Item = u8>) {
+    integer_array(s, "UInt8", name, values, 32);
+}
+
+/// A one-component integer array of VTK type `ty`, `per_row` values to a row.
+fn integer_array<T: std::fmt::Display>(
+    s: &mut String,
+    ty: &str,
+    name: &str,
+    values: impl Iterator<Item = T>,
+    per_row: usize,
+) {
+    open_array(s, ty, name, 1);
+    push_rows(s, values, per_row, |s, v| {
+        let _ = write!(s, "{v}");
+    });
+    close_array(s);
+}
+
+/// Ends the cell data and writes the points (the disks' centres): what every snapshot file
+/// writes between its cell arrays and its cells.
+fn cells_end_and_points(s: &mut String, xyz: impl Iterator<Item = [f64; 3]>) {
+    s.push_str("      </CellData>\n");
+    s.push_str("      <Points>\n");
+    float_array(s, "Points", xyz);
+    s.push_str("      </Points>\n");
 }
 
 fn close_array(s: &mut String) {
@@ -350,11 +359,7 @@ fn lines_and_close(s: &mut String, lines: impl Iterator<Item = (usize, usize)> +
 }
 
 fn int_array(s: &mut String, name: &str, values: impl Iterator<Item = usize>) {
-    open_array(s, "Int64", name, 1);
-    push_rows(s, values, 16, |s, v| {
-        let _ = write!(s, "{v}");
-    });
-    close_array(s);
+    integer_array(s, "Int64", name, values, 16);
 }
 
 /// Escapes a file name for an attribute: markup characters as entities (the SVG writers'
@@ -373,6 +378,10 @@ fn push_escaped(s: &mut String, text: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn bond(i: u32, j: u32, kind: u8) -> SnapshotBond {
+        SnapshotBond { i, j, kind }
+    }
 
     fn disk(x: f64, y: f64) -> SnapshotDisk {
         SnapshotDisk {
@@ -419,28 +428,7 @@ mod tests {
     #[test]
     fn snapshot_has_points_verts_lines_and_data() {
         let disks = [disk(0.0, 0.0), disk(1e-3, 0.0), disk(0.5e-3, 0.866e-3)];
-        let bonds = [
-            SnapshotBond {
-                i: 0,
-                j: 1,
-                kind: 1,
-            },
-            SnapshotBond {
-                i: 1,
-                j: 2,
-                kind: 2,
-            },
-            SnapshotBond {
-                i: 2,
-                j: 0,
-                kind: 3,
-            },
-            SnapshotBond {
-                i: 0,
-                j: 2,
-                kind: 1,
-            },
-        ];
+        let bonds = [bond(0, 1, 1), bond(1, 2, 2), bond(2, 0, 3), bond(0, 2, 1)];
         let text = vtp(&disks, &bonds, 0.125);
         assert!(text
             .contains("<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">"));
@@ -495,21 +483,9 @@ mod tests {
         worse.r = f64::NEG_INFINITY;
         let disks = [disk(0.0, 0.0), bad, disk(2.0, 0.0), worse];
         let bonds = [
-            SnapshotBond {
-                i: 0,
-                j: 1,
-                kind: 1,
-            },
-            SnapshotBond {
-                i: 0,
-                j: 2,
-                kind: 2,
-            },
-            SnapshotBond {
-                i: 2,
-                j: 99,
-                kind: 3,
-            },
+            bond(0, 1, 1),
+            bond(0, 2, 2),
+            bond(2, 99, 3),
             SnapshotBond {
                 i: u32::MAX,
                 j: 0,

@@ -123,6 +123,22 @@ mod tests {
     use super::style::{BASE_HEIGHT, LEGEND_ROW, PALETTE};
     use super::*;
 
+    /// A chart of `series` on axes named x and y (and r on the right), without bands.
+    fn xy_chart<'a>(
+        title: &'a str,
+        y_right: Option<&'a str>,
+        series: &'a [Series<'a>],
+    ) -> Chart<'a> {
+        Chart {
+            title,
+            x_label: "x",
+            y_left: "y",
+            y_right,
+            series,
+            bands: &[],
+        }
+    }
+
     fn check_xml(svg: &str) -> roxmltree::Document<'_> {
         let doc = roxmltree::Document::parse(svg).expect("well-formed SVG");
         assert_eq!(doc.root_element().tag_name().name(), "svg");
@@ -339,14 +355,7 @@ mod tests {
                 dashed: false,
             })
             .collect();
-        let out = svg(&Chart {
-            title: "many",
-            x_label: "x",
-            y_left: "y",
-            y_right: None,
-            series: &series,
-            bands: &[],
-        });
+        let out = svg(&xy_chart("many", None, &series));
         let doc = check_xml(&out);
         let height: u32 = doc
             .root_element()
@@ -369,14 +378,7 @@ mod tests {
             axis: Axis::Right,
             dashed: false,
         }];
-        let out = svg(&Chart {
-            title: "",
-            x_label: "x",
-            y_left: "y",
-            y_right: Some("r"),
-            series: &series,
-            bands: &[],
-        });
+        let out = svg(&xy_chart("", Some("r"), &series));
         texts(&check_xml(&out))
     }
 
@@ -415,14 +417,7 @@ mod tests {
                 dashed: true,
             },
         ];
-        let chart = Chart {
-            title: "",
-            x_label: "x",
-            y_left: "y",
-            y_right: Some("r"),
-            series: &series,
-            bands: &[],
-        };
+        let chart = xy_chart("", Some("r"), &series);
         let plain = svg(&chart);
         let label = "peak q 30.00 MPa";
         let marked = svg_marked(
@@ -459,14 +454,7 @@ mod tests {
             axis: Axis::Left,
             dashed: false,
         }];
-        let layout = Layout::new(&Chart {
-            title: "",
-            x_label: "x",
-            y_left: "y",
-            y_right: None,
-            series: &series,
-            bands: &[],
-        });
+        let layout = Layout::new(&xy_chart("", None, &series));
         assert_eq!(layout.x.hi, last);
         assert!(layout.x.ticks.iter().all(|&t| t <= last));
     }
