@@ -243,3 +243,25 @@ fn broken_bonds_lower_the_unloading_modulus() {
         c[0].unloading_modulus / 1e6
     );
 }
+
+/// The energy check once took a fast UCS start for a blow-up: the walls' work was booked with
+/// each step's starting force alone, which the consolidation servo's first fast moves turned
+/// into half a joule of phantom extraction on this 300-disk specimen, so a test at 2 /s stopped
+/// at step 1136 ("holds 1.416e-1 J but only 6.685e-2 J was put in") though nothing diverged
+/// (at --dt-safety 0.4 it ran). With the work booked from both ends of each step it runs.
+#[test]
+fn regression_a_fast_ucs_start_is_not_taken_for_an_energy_blow_up() {
+    let spec = common::coarse_specimen("fast-ucs", "1001");
+    let out = common::scratch("fast-ucs", "run");
+    common::ok(
+        common::bin()
+            .args(["uniaxial", "--strain-rate", "2", "--max-strain", "0.004"])
+            .args(["--threads", "1", "-q", "--specimen"])
+            .arg(&spec)
+            .arg("--out")
+            .arg(out.join("u"))
+            .output()
+            .unwrap(),
+        "uniaxial at 2 /s",
+    );
+}

@@ -92,6 +92,7 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
             meter: Meter::default(),
             energy0,
             work: 0.0,
+            wall_last: [[0.0; 4]; 4],
             checked_step: 0,
             cycles_begun: 0,
             direction: 1.0,
@@ -213,15 +214,19 @@ impl<R: Real, E: EffectSet<R>> Test<R, E> {
         }
     }
 
-    /// Steps the world once and books the walls' work: the force of this step times the
-    /// displacement the walls then make (their imposed velocity times dt).
+    /// Steps the world once and books the walls' work on the disks for the step before it
+    /// (see [`wall_work`]), the step's force and velocity kept for the next.
     fn step_world(&mut self) -> Result<()> {
         self.w.step()?;
-        for wall in self.w.walls() {
-            let f = wall.force;
-            let v = wall.vel;
-            // `force` is what the disks do to the wall; the wall does the opposite to them.
-            self.st.work -= (f.x().f64() * v.x().f64() + f.y().f64() * v.y().f64()) * self.dt;
+        for (wall, last) in self.w.walls().iter().zip(self.st.wall_last.iter_mut()) {
+            let now = [
+                wall.force.x().f64(),
+                wall.force.y().f64(),
+                wall.vel.x().f64(),
+                wall.vel.y().f64(),
+            ];
+            self.st.work += wall_work(*last, now, self.dt);
+            *last = now;
         }
         if self.w.steps().is_multiple_of(CHECK_EVERY) {
             self.check()?;
@@ -645,5 +650,50 @@ impl<R: Real, E: EffectSet<R>> crate::state::Stepper for Test<R, E> {
     }
     fn tick(&mut self, events: &mut impl FnMut(Event)) -> Result<()> {
         Test::tick(self, events)
+    }
+}
+
+/// The work a wall did on the disks over one step, J: `last` is that step's `[fx, fy, vx, vy]`
+/// (`force`, what the disks did to the wall, at the step's start, and the velocity it then
+/// moved at), `now` the next step's, whose force is the one at the step's end. The mean of the
+/// two forces times the displacement is exact for a linear contact; the force of the start
+/// alone books a phantom `k (v dt)^2 / 2` per contact per step, which the servo's fast first
+/// moves of a consolidation (walls at up to a metre per second) summed to ten times the energy
+/// the assembly held, so the energy check then stopped sound fast runs as blow-ups.
+fn wall_work(last: [f64; 4], now: [f64; 4], dt: f64) -> f64 {
+    // The disks feel the opposite of `force`.
+    -0.5 * ((last[0] + now[0]) * last[2] + (last[1] + now[1]) * last[3]) * dt
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wall_work;
+
+    /// A wall pressed into a linear spring (stiffness k, overlap d0) moves away at speed v:
+    /// the work booked step by step must equal the energy the spring gives up, 1/2 k d0^2 -
+    /// 1/2 k d^2, to rounding, however coarse the steps.
+    #[test]
+    fn a_wall_leaving_a_linear_spring_books_the_springs_energy() {
+        let (k, d0, v, dt) = (2e9, 5e-6, 1.0, 4e-7);
+        let force = |x: f64| -> f64 { (k * (d0 - x)).max(0.0) };
+        let (mut x, mut work, mut last) = (0.0, 0.0, [0.0; 4]);
+        let mut one_ended = 0.0;
+        for _ in 0..10 {
+            // The spring pushes the wall along +x; the wall moves along +x.
+            let now = [force(x), 0.0, v, 0.0];
+            work += wall_work(last, now, dt);
+            one_ended -= now[0] * now[2] * dt;
+            last = now;
+            x += v * dt;
+        }
+        work += wall_work(last, [force(x), 0.0, 0.0, 0.0], dt);
+        let released = 0.5 * k * d0 * d0 - 0.5 * k * (d0 - x).max(0.0).powi(2);
+        assert!(
+            (work + released).abs() < 1e-12 * released,
+            "{work} vs {released}"
+        );
+        // The force of the step's start alone overstates the release by 1/2 k (v dt)^2 a step.
+        let phantom = 10.0 * 0.5 * k * (v * dt).powi(2);
+        assert!(((one_ended + released) + phantom).abs() < 1e-9 * released);
     }
 }

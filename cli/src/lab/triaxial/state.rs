@@ -114,6 +114,9 @@ pub struct DriverState {
     pub(super) energy0: f64,
     /// Work done on the disks by the walls' imposed motion so far, J.
     pub(super) work: f64,
+    /// Each wall's `[fx, fy, vx, vy]` of the last step, whose work is booked with the next
+    /// step's force (see `machine::wall_work`).
+    pub(super) wall_last: [[f64; 4]; 4],
     /// Step of the last passed stability check.
     pub(super) checked_step: u64,
     /// Cycles begun so far.
