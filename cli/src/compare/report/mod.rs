@@ -501,14 +501,7 @@ pub fn curve_svg(t: &CurveTest, c: &CurveComparison, model: &[CurvePoint]) -> St
         pct(c.strain_at_peak.error_pct),
         pct(c.modulus.error_pct)
     );
-    plot::svg(&plot::Chart {
-        title: &title,
-        x_label: "axial strain (-)",
-        y_left: "deviatoric stress q (MPa)",
-        y_right: Some("model - measured (MPa)"),
-        series: &series,
-        bands: &bands,
-    })
+    stage_chart(&title, CURVE_AXES, &series, &bands)
 }
 
 /// Each stage's span along x, from its first point to the next stage's first point, and its
@@ -628,14 +621,7 @@ pub fn twhc_svg(t: &TwhcTest, c: &TwhcComparison, pressure: &[f64], conv: &[f64]
         pct(c.failure_pressure.error_pct),
         pct(c.elastic_slope.error_pct)
     );
-    plot::svg(&plot::Chart {
-        title: &title,
-        x_label: "external pressure (MPa)",
-        y_left: "borehole convergence (mm)",
-        y_right: None,
-        series: &series,
-        bands: &bands,
-    })
+    stage_chart(&title, TWHC_AXES, &series, &bands)
 }
 
 /// Writes a report folder: the plots, `report.json` and `report.html`, each atomically; the
@@ -656,4 +642,27 @@ pub fn write_folder(
     atomic::write(&dir.join("report.json"), format!("{json}\n").as_bytes())?;
     atomic::write(&dir.join("report.html"), html(rep, measured)?.as_bytes())?;
     Ok(json)
+}
+
+/// A chart's axis titles: x, left y, and the right y axis where there is one.
+type Axes = (&'static str, &'static str, Option<&'static str>);
+/// A compression test's: q against axial strain, the model's misfit on the right.
+const CURVE_AXES: Axes = (
+    "axial strain (-)",
+    "deviatoric stress q (MPa)",
+    Some("model - measured (MPa)"),
+);
+/// A TWHC test's: the borehole's convergence against the external pressure.
+const TWHC_AXES: Axes = ("external pressure (MPa)", "borehole convergence (mm)", None);
+
+/// The SVG of a measured-against-model chart with its stage bands.
+fn stage_chart(title: &str, axes: Axes, series: &[plot::Series], bands: &[plot::Band]) -> String {
+    plot::svg(&plot::Chart {
+        title,
+        x_label: axes.0,
+        y_left: axes.1,
+        y_right: axes.2,
+        series,
+        bands,
+    })
 }
