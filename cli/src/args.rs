@@ -285,18 +285,23 @@ pub struct OutputArgs {
 pub struct ModelRunArgs {
     /// Output folder and --json.
     #[command(flatten)]
+    #[serde(flatten)]
     pub output: OutputArgs,
     /// The material, or the model a fit starts from.
     #[command(flatten)]
+    #[serde(flatten)]
     pub model: ModelArgs,
     /// Threads (runs in parallel, one thread each) and seed.
     #[command(flatten)]
+    #[serde(flatten)]
     pub run: RunArgs,
     /// Precision of the kernel.
     #[command(flatten)]
+    #[serde(flatten)]
     pub kernel: PrecisionArgs,
     /// The specimen, loaded or packed once (the same for every run).
     #[command(flatten)]
+    #[serde(flatten)]
     pub specimen: SpecimenArgs,
 }
 

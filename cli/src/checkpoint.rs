@@ -34,8 +34,9 @@ const MAGIC: &[u8; 8] = b"dem-ckpt";
 /// travel; 9: diagnose's TWHC tests, eleven feature slots and a curve's kind in each run's mean;
 /// 10: the compression driver's snapshot frames (candidates kept, the peak's state) in place
 /// of its snapshot times; 11: with them, the compression and TWHC jobs' settings, for
-/// summary.json and `dem-cli rerun` (two branches each took 10 the same day).
-pub const FORMAT: u32 = 11;
+/// summary.json and `dem-cli rerun` (two branches each took 10 the same day); 12: the calibrate,
+/// diagnose and sweep jobs' records (crate::output::record), for their JSON and `rerun`.
+pub const FORMAT: u32 = 12;
 /// Default interval between checkpoints, steps: about a minute and a half of the full default
 /// specimen on 2 cores, and a negligible cost (one file of a few MB) at that interval.
 pub const DEFAULT_EVERY: u64 = 50_000;

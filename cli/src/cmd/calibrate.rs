@@ -13,7 +13,7 @@ use crate::args::{
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
-use crate::cmd::compare::CampaignArgs;
+use crate::cmd::compare::{CampaignArgs, ScalarRunArgs};
 use crate::compare::campaign::{self, Measured, Property};
 use crate::compare::{build_report, report, run_campaign_with, Outcome, RunSettings};
 use crate::error::{CliError, Result};
@@ -37,12 +37,17 @@ const RHO_BEGIN: f64 = 0.1;
 const X_TOLERANCE: f64 = 1e-3;
 
 /// Flags of `dem-cli calibrate`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct CalibrateArgs {
     /// The campaign and the model runs.
     #[command(flatten)]
+    #[serde(flatten)]
     pub campaign: CampaignArgs,
+    /// How far the scalar tests' runs go.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub scalar: ScalarRunArgs,
     /// The parameters to fit, comma-separated (default emod,kratio,pb_ten,pb_coh,fric; emod
     /// moves pb_emod and kratio moves pb_kratio with it). Effects may be named too; every
     /// `--effect NAME[=START]` given here is fitted as well, from START (default 0).
@@ -54,9 +59,11 @@ pub struct CalibrateArgs {
     /// Output, the starting model, threads and seed (tests run in parallel, one thread each),
     /// precision, the specimen (loaded or packed once, the same for every evaluation).
     #[command(flatten)]
+    #[serde(flatten)]
     pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
     #[command(flatten)]
+    #[serde(flatten)]
     pub replicas: ReplicaArgs,
     /// End every compression run once its peak is confirmed (the curve 0.1 % of axial strain
     /// below it), about 40 % fewer steps, for campaigns of pre-peak curves and of properties up
@@ -87,6 +94,8 @@ struct Job {
     json: bool,
     /// `--stop-at-peak`.
     stop_at_peak: bool,
+    /// calibrate.json's record of the run (crate::output::record), made at the start.
+    record: String,
 }
 
 impl Job {
@@ -122,7 +131,7 @@ fn same_point(a: &[f64], b: &[f64]) -> bool {
 /// Runs the calibration.
 pub fn run(a: &CalibrateArgs) -> Result<()> {
     let c = &a.campaign;
-    c.validate()?;
+    c.validate(a.scalar.max_strain)?;
     a.setup.run.validate()?;
     // `--effect NAME[=START]` asks for the effect to be fitted, from START (from 0, off, when
     // no value is given): it joins the `--fit` list, and START goes into the starting model.
@@ -182,13 +191,14 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         budget: a.budget,
         strain_rate: c.rate(),
         output_every: c.output_every,
-        max_strain: c.max_strain,
+        max_strain: a.scalar.max_strain,
         precision: a.setup.kernel.precision,
         seed: a.setup.run.seed,
         threads: a.setup.run.threads,
         specimens: Vec::new(),
         json: a.setup.output.json,
         stop_at_peak: a.stop_at_peak,
+        record: String::new(),
     };
     let measured = job.measured()?;
     check_usable(&measured, &job.knobs)?;
@@ -219,6 +229,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         .replicas(&start, &a.setup.run, a.replicas.count)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
     job.specimens = specs.iter().map(|s| s.to_text()).collect();
+    job.record = crate::output::record::record(a, &c.measured, &specs)?;
     create_dir(&dir)?;
     write_replicas(&dir, &job.specimens)?;
     execute(&dir, &job, Vec::new())
@@ -642,7 +653,7 @@ fn finish(
     if !notes.is_empty() {
         v["notes"] = serde_json::json!(notes);
     }
-    let json = write_json(dir, &v)?;
+    let json = write_json(dir, &crate::output::record::add(v, &job.record))?;
     checkpoint::remove(dir)?;
     if job.json {
         println!("{json}");

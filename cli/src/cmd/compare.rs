@@ -6,17 +6,19 @@ use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::lab::Precision;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-/// The campaign and how the model is run through it: the flags `compare` and `calibrate`
-/// share.
-#[derive(clap::Args, Debug, Clone)]
+/// The campaign and how the model is run through it: the flags `compare`, `calibrate` and
+/// `diagnose` share.
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct CampaignArgs {
     /// A campaign (curves) or a scalar table (docs/compare.md); repeatable.
     #[arg(long, value_name = "FILE", required = true)]
     pub measured: Vec<PathBuf>,
     /// Use only this test (repeatable; default: every test in the files).
     #[arg(long = "test", value_name = "NAME")]
+    #[serde(rename = "test")]
     pub tests: Vec<String>,
     /// Axial strain rate of the model runs, 1/s (a DEM run is not at the lab's rate; default
     /// 0.125, and 0.5 for diagnose, whose some 120 model runs would otherwise take hours:
@@ -26,6 +28,12 @@ pub struct CampaignArgs {
     /// Axial strain between the model's curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
+}
+
+/// How far the runs behind a scalar table's properties go: compare's and calibrate's flag
+/// (diagnose reads curves only, which the runs follow as far as the measurement).
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
+pub struct ScalarRunArgs {
     /// Largest axial strain of the runs behind scalar properties (curves go as far as the
     /// measurement).
     #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
@@ -33,9 +41,10 @@ pub struct CampaignArgs {
 }
 
 impl CampaignArgs {
-    /// Checks the run flags.
-    pub fn validate(&self) -> Result<()> {
-        check_rates(self.rate(), self.output_every, self.max_strain)
+    /// Checks the run flags; `max_strain` is the scalar runs' (diagnose: the default, which
+    /// bounds `--output-every` as before).
+    pub fn validate(&self, max_strain: f64) -> Result<()> {
+        check_rates(self.rate(), self.output_every, max_strain)
     }
 
     /// The strain rate of the model runs: the flag's, or compare's and calibrate's default.
@@ -55,18 +64,25 @@ impl CampaignArgs {
 }
 
 /// Flags of `dem-cli compare`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
     /// The campaign and the model runs.
     #[command(flatten)]
+    #[serde(flatten)]
     pub campaign: CampaignArgs,
+    /// How far the scalar tests' runs go.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub scalar: ScalarRunArgs,
     /// Output, material, threads and seed (tests run in parallel, one thread each),
     /// precision, the specimen (one for every test).
     #[command(flatten)]
+    #[serde(flatten)]
     pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
     #[command(flatten)]
+    #[serde(flatten)]
     pub replicas: ReplicaArgs,
 }
 
@@ -95,7 +111,8 @@ pub fn check_rates(strain_rate: f64, output_every: f64, max_strain: f64) -> Resu
 /// Runs the comparison.
 pub fn run(a: &CompareArgs) -> Result<()> {
     let c = &a.campaign;
-    c.validate()?;
+    let max_strain = a.scalar.max_strain;
+    c.validate(max_strain)?;
     a.setup.run.validate()?;
     let model = a.setup.model.resolve()?;
     // Every file is read and checked before anything runs or any folder is made.
@@ -109,6 +126,8 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         .replicas(&model, &a.setup.run, a.replicas.count)?;
     crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
     let settings = c.settings(&a.setup.run, a.setup.kernel.precision);
+    // The files' sums as the run read them.
+    let record = crate::output::record::record(a, &c.measured, &specs)?;
     let pool = crate::args::thread_pool(a.setup.run.threads)?;
     eprintln!(
         "running the model for {} test(s) on {} specimen(s), {} run(s) at a time",
@@ -134,7 +153,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         &annuli,
         &model,
         &settings,
-        c.max_strain,
+        max_strain,
         &pool,
         &|| bar.inc(1),
     )?;
@@ -143,7 +162,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         "dem_version": crate::output::summary::DEM_VERSION,
         "strain_rate_per_s": c.rate(),
         "output_every": c.output_every,
-        "max_strain_scalar_runs": c.max_strain,
+        "max_strain_scalar_runs": max_strain,
         "precision": a.setup.kernel.precision.name(),
         "threads": a.setup.run.threads,
         "seed": a.setup.run.seed,
@@ -164,7 +183,8 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         })),
         "model": model,
     });
-    let (rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;
+    let (mut rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;
+    rep.record = crate::output::record::keys(&record);
     let json = report::write_folder(&dir, &rep, &plots, &measured)?;
     if a.setup.output.json {
         println!("{json}");

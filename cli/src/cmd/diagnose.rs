@@ -27,7 +27,7 @@ use crate::error::{CliError, Result};
 use crate::output::{atomic, create_dir};
 use crate::specimen::Specimen;
 use dem_core::law::effects::EFFECTS;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Mutex;
 
@@ -43,12 +43,13 @@ pub const MAX_BUDGET: usize = 10_000;
 pub const REPLICA_DISKS: usize = 1200;
 
 /// Flags of `dem-cli diagnose`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct DiagnoseArgs {
     /// The campaign (two or more curves: triaxial and uniaxial, and TWHC tests beside them)
     /// and the model runs.
     #[command(flatten)]
+    #[serde(flatten)]
     pub campaign: CampaignArgs,
     /// The effects to try, comma-separated (default: every registered effect; `dem-cli
     /// effects` lists them).
@@ -60,9 +61,11 @@ pub struct DiagnoseArgs {
     /// Output, the starting model, threads and seed (model runs in parallel, one thread
     /// each), precision, the specimen (loaded or packed once, the same for every run).
     #[command(flatten)]
+    #[serde(flatten)]
     pub setup: ModelRunArgs,
     /// Specimens each model run is averaged over.
     #[command(flatten)]
+    #[serde(flatten)]
     pub replicas: ReplicaArgs,
     /// Stop early: `start` once the starting model's error on the campaign is known (a few
     /// model runs: how well does this model fit?), `baseline` once the baseline is
@@ -125,7 +128,7 @@ pub const MIN_REPLICAS_WITHOUT_PRIOR: usize = 3;
 /// Runs the diagnosis.
 pub fn run(a: &DiagnoseArgs) -> Result<()> {
     let c = &a.campaign;
-    c.validate()?;
+    c.validate(crate::lab::triaxial::DEFAULT_MAX_STRAIN)?;
     a.setup.run.validate()?;
     let start = a.setup.model.resolve()?;
     let base_knobs = calibrate::knobs(&[])?;
@@ -179,6 +182,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         campaign_replicas: a.campaign_replicas,
         noise_prior: a.noise_prior,
         grid: Vec::new(),
+        record: String::new(),
     };
     if job.campaign_replicas > MAX_CAMPAIGN_REPLICAS {
         return Err(CliError::bad(
@@ -254,6 +258,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
             ),
         ));
     }
+    let specs = parse_replicas(&job.specimens, "the diagnosis's")?;
+    job.record = crate::output::record::record(a, &c.measured, &specs)?;
     create_dir(&dir)?;
     write_replicas(&dir, &job.specimens)?;
     atomic::write(&dir.join("start.toml"), job.start.to_toml().as_bytes())?;
@@ -387,7 +393,7 @@ fn finish_early(
         "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
         "error": POINTWISE_ERROR,
     });
-    let json = write_json(dir, &v)?;
+    let json = write_json(dir, &crate::output::record::add(v, &job.record))?;
     checkpoint::remove(dir)?;
     if job.json {
         println!("{json}");

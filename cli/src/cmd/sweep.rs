@@ -30,7 +30,7 @@ use std::path::Path;
 pub const MAX_VALUES: usize = 32;
 
 /// Flags of `dem-cli sweep`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// The parameter and its values, e.g. `kratio=0.5,1,1.5`; `emod+pb_emod=500,1000` sets
@@ -56,10 +56,12 @@ pub struct SweepArgs {
     /// Output, the material the parameter is varied on, threads and seed (values run in
     /// parallel, one thread each), precision, the specimen (one for every value).
     #[command(flatten)]
+    #[serde(flatten)]
     pub setup: ModelRunArgs,
     /// Checkpoints (each value's, every STEPS of its own steps) and the time step's safety
     /// factor.
     #[command(flatten)]
+    #[serde(flatten)]
     pub control: ControlArgs,
 }
 
@@ -106,6 +108,9 @@ pub struct SweepReport {
     pub rows: Vec<SweepRow>,
     /// Settings and the base model.
     pub settings: serde_json::Value,
+    /// The sweep's record of its run (crate::output::record), for `dem-cli rerun`.
+    #[serde(flatten)]
+    pub record: serde_json::Map<String, serde_json::Value>,
 }
 
 /// Parses `NAME=v1,v2,...` into the names and the values.
@@ -155,6 +160,8 @@ struct Job {
     /// The specimen file's text (exact: it round-trips bit for bit).
     specimen: String,
     checkpoint_every: u64,
+    /// sweep.json's record of the run (crate::output::record), made at the start.
+    record: String,
 }
 
 /// A value's test once it has ended: what the outputs are made of.
@@ -246,6 +253,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         json: a.setup.output.json,
         specimen: spec.to_text(),
         checkpoint_every: a.control.checkpoint_every,
+        record: crate::output::record::record(a, &[], std::slice::from_ref(&spec))?,
     };
     // Every value's test is built before the folder appears, so that what a test refuses (a
     // specimen of the wrong shape, a world beyond the memory) is refused before any output.
@@ -499,6 +507,7 @@ fn write_outputs(
             }),
             job.cfg.loading,
         ),
+        record: crate::output::record::keys(&job.record),
     };
     let mut table = csv::Table::new([
         label.as_str(),

@@ -371,6 +371,7 @@ pub(crate) fn conclude(
         ]
         .into_iter()
         .collect(),
+        record: crate::output::record::keys(&job.record),
     };
     Ok(report)
 }

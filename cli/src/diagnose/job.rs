@@ -67,6 +67,8 @@ pub(crate) struct Job {
     pub(crate) noise_prior: NoisePrior,
     /// The next test's grid (empty: not looked for).
     pub(crate) grid: Vec<GridTest>,
+    /// diagnose.json's record of the run (crate::output::record), made at the start.
+    pub(crate) record: String,
 }
 
 impl Job {

@@ -62,6 +62,9 @@ pub struct Report {
     pub specimens: Vec<String>,
     /// The method in words.
     pub method: BTreeMap<&'static str, String>,
+    /// The diagnosis's record of its run (crate::output::record), for `dem-cli rerun`.
+    #[serde(flatten)]
+    pub record: serde_json::Map<String, serde_json::Value>,
 }
 
 /// The baseline's part.

@@ -4,6 +4,7 @@ pub mod atomic;
 pub mod csv;
 pub mod picture;
 pub mod plot;
+pub mod record;
 pub mod summary;
 pub mod vtk;
 pub mod xml;

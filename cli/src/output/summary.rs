@@ -126,10 +126,10 @@ pub fn settings<T: Serialize>(args: &T, confining: Option<f64>) -> Result<String
     Ok(serde_json::Value::Object(m).to_string())
 }
 
-/// sha256 of `text`, in lowercase hex.
-pub fn sha256_hex(text: &str) -> String {
+/// sha256 of `bytes` (a text's, a file's), in lowercase hex.
+pub fn sha256_hex(bytes: impl AsRef<[u8]>) -> String {
     use sha2::{Digest, Sha256};
-    Sha256::digest(text.as_bytes())
+    Sha256::digest(bytes.as_ref())
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
@@ -185,7 +185,7 @@ impl RunRecord {
             bulk_density_kg_m3: model.density * (1.0 - spec.porosity),
             model: ModelBlock { params: *model },
             dem_version: DEM_VERSION,
-            specimen_sha256: sha256_hex(&spec.to_text()),
+            specimen_sha256: sha256_hex(spec.to_text()),
             // Written by the command from its own flags, so it parses; Null would only hide a bug.
             settings: serde_json::from_str(facts.settings).unwrap_or(serde_json::Value::Null),
         }

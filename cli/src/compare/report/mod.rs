@@ -131,6 +131,11 @@ pub struct Report {
     pub settings: serde_json::Value,
     /// Remarks a reader needs (unload-reload loops, shifted stages).
     pub notes: Vec<String>,
+    /// compare's record of its run (crate::output::record: `dem_version`, `flags`,
+    /// `measured_sha256`, `specimen_sha256`), for `dem-cli rerun`; empty in the reports a
+    /// calibration or a diagnosis writes as parts of its own.
+    #[serde(flatten)]
+    pub record: serde_json::Map<String, serde_json::Value>,
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -312,6 +317,7 @@ pub fn assemble(tests: Vec<TestReport>, settings: serde_json::Value) -> Report {
         worst,
         settings,
         notes,
+        record: serde_json::Map::new(),
     }
 }
 
