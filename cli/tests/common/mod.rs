@@ -78,3 +78,51 @@ pub fn packed(rmin: f64, seed: u64) -> Specimen {
     let s = genesis::pack(&cfg, |_| {}).unwrap();
     Specimen::parse(&s.to_text(), "test").unwrap()
 }
+
+/// A campaign the model made on `spec` (its own curves: every fit starts at its answer, so
+/// the smallest budgets do): one curve per `(confining MPa, max strain)` (confining "0": a
+/// uniaxial test), at 1 /s on one thread, concatenated into `dir/campaign.csv`.
+pub fn own_campaign(
+    dir: &std::path::Path,
+    spec: &std::path::Path,
+    tests: &[(&str, &str)],
+) -> PathBuf {
+    let mut text = String::new();
+    for (c, max) in tests {
+        let out = dir.join(format!("made-{c}-{max}"));
+        let test = if *c == "0" {
+            vec!["uniaxial"]
+        } else {
+            vec!["triaxial", "--confining", c]
+        };
+        ok(
+            bin()
+                .arg("-q")
+                .args(&test)
+                .args([
+                    "--strain-rate",
+                    "1.0",
+                    "--max-strain",
+                    max,
+                    "--threads",
+                    "1",
+                ])
+                .arg("--specimen")
+                .arg(spec)
+                .arg("--out")
+                .arg(&out)
+                .output()
+                .unwrap(),
+            "the campaign's run",
+        );
+        let curve = std::fs::read_to_string(out.join("curve.csv")).unwrap();
+        let skip = usize::from(!text.is_empty());
+        for l in curve.lines().skip(skip) {
+            text.push_str(l);
+            text.push('\n');
+        }
+    }
+    let p = dir.join("campaign.csv");
+    std::fs::write(&p, text).unwrap();
+    p
+}
