@@ -52,6 +52,19 @@ pub fn interval() -> Duration {
         .unwrap_or(Duration::from_secs_f64(DEFAULT_INTERVAL_S))
 }
 
+/// A line saying where a long command stands ("start model: error 0.0312 on 2 tests", a stage
+/// begun): on stderr, or to the embedder's sink, and nothing when quiet, as the progress lines
+/// go, so that `-q` silences a command's progress whole and a notebook gets it too.
+pub fn note(line: &str) {
+    if QUIET.load(Ordering::SeqCst) {
+        return;
+    }
+    match sink() {
+        Some(f) => f(line),
+        None => eprintln!("{line}"),
+    }
+}
+
 /// A run's progress: a bar on a terminal, plain lines elsewhere, or nothing when quiet.
 pub struct Progress(Inner);
 

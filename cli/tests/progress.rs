@@ -1,10 +1,11 @@
 //! Progress where stderr is not a terminal (issue 28 item 3): a piped run prints a plain line
-//! every `DEM_PROGRESS_SECONDS`, and `-q` prints none. Counts are checked against the run's
+//! every `DEM_PROGRESS_SECONDS`, and `-q` prints none; diagnose's stage lines ("start model:
+//! error ...") go the same way, so `-q` silences a diagnosis whole. Counts are checked against the run's
 //! elapsed time loosely (a loaded machine stretches a run, it cannot add lines), never speed.
 
 mod common;
 
-use common::{bin, coarse_specimen, ok, scratch};
+use common::{bin, coarse_specimen, ok, own_campaign, scratch};
 use std::time::Instant;
 
 // Short against the run: at the default rate the coarse UCS test can finish in under a second
@@ -76,4 +77,33 @@ fn lines_at_the_interval_when_piped_and_none_with_quiet() {
     let (quiet, quiet_curve, _) = run(true, "quiet");
     assert!(quiet.is_empty(), "-q printed progress: {quiet:?}");
     assert_eq!(curve, quiet_curve, "progress changed the curve");
+}
+
+#[test]
+fn diagnose_prints_its_stages_when_piped_and_nothing_with_quiet() {
+    let spec = coarse_specimen("progress-diagnose", "1");
+    let dir = scratch("progress", "diagnose");
+    let campaign = own_campaign(&dir, &spec, &[("1", "0.008"), ("2", "0.008")]);
+    let stderr = |quiet: bool, name: &str| {
+        let mut c = bin();
+        if quiet {
+            c.arg("-q");
+        }
+        c.args(["diagnose", "--strain-rate", "1.0", "--stop-after", "start"])
+            .args(["--threads", "1", "--measured"])
+            .arg(&campaign)
+            .arg("--specimen")
+            .arg(&spec)
+            .arg("--out")
+            .arg(dir.join(name));
+        String::from_utf8_lossy(&ok(c.output().unwrap(), name).stderr).into_owned()
+    };
+    let piped = stderr(false, "piped");
+    assert!(
+        piped.contains("diagnose: scoring the starting model on 2 tests")
+            && piped.contains("start model: error"),
+        "{piped}"
+    );
+    let quiet = stderr(true, "quiet");
+    assert!(quiet.is_empty(), "-q printed: {quiet:?}");
 }

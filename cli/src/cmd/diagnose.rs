@@ -271,11 +271,11 @@ pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
     let job: Job = checkpoint::decode(&c.config, "configuration")?;
     let cache: Vec<Entry> = checkpoint::decode(&c.driver, "model-run cache")?;
     checkpoint::clean_temporaries(dir)?;
-    eprintln!(
+    crate::progress::note(&format!(
         "resuming diagnose in {}: {} model run(s) cached, replaying",
         dir.display(),
         cache.len()
-    );
+    ));
     execute(dir, &job, cache)
 }
 

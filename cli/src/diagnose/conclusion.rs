@@ -142,10 +142,10 @@ pub(crate) fn conclude(
                 .collect();
         let mut m = calibrate::model_at(&base_knobs, &d.baseline, &u)?;
         m.set(effects[e].name, fit.strength.min(effects[e].info.max))?;
-        eprintln!(
+        crate::progress::note(&format!(
             "verification: {} at {:.4} with the knobs refitted, on every test",
             effects[e].name, fit.strength
-        );
+        ));
         let runs = ev.assess(&all.iter().map(|&i| (m, i)).collect::<Vec<_>>())?;
         let fv: Vec<Values> = runs
             .iter()

@@ -52,7 +52,7 @@ pub(crate) fn next_test_of(
         .flat_map(|g| models.iter().map(move |m| (*m, n + g)))
         .collect();
     let name_of = |c: Option<usize>| c.map_or("none".to_string(), |e| effects[e].name.to_string());
-    eprintln!(
+    crate::progress::note(&format!(
         "next test: separating {} on {} grid test(s): {} model runs",
         cands
             .iter()
@@ -61,7 +61,7 @@ pub(crate) fn next_test_of(
             .join(", "),
         job.grid.len(),
         pairs.len()
-    );
+    ));
     // A grid test whose model runs fail (an unstable run at a rate or stress the campaign never
     // asked of the model) is left out of the ranking, said why, and the others go on; the
     // campaign's own runs are not at stake here.
@@ -73,7 +73,7 @@ pub(crate) fn next_test_of(
             Err(e @ CliError::Interrupted(_)) => return Err(e),
             Err(e) => {
                 let why = format!("{}: a model run failed: {e}", job.grid[g].name());
-                eprintln!("next test: {why}");
+                crate::progress::note(&format!("next test: {why}"));
                 failed.push(why);
                 grid_runs.push(None);
             }
@@ -189,7 +189,7 @@ pub(crate) fn next_test_of(
         .unwrap_or(next_test::Separation { gaps: Vec::new() });
     let order = next_test::ranked(&seps);
     let Some(&first) = order.first() else {
-        eprintln!("next test: no grid test defines enough features to be scored");
+        crate::progress::note("next test: no grid test defines enough features to be scored");
         return Ok(None);
     };
     let score = |s: &next_test::Separation| rep::TestScore {

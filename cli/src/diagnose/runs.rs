@@ -56,9 +56,11 @@ pub(crate) fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[LabTest]) -> Resu
     let all: Vec<usize> = (0..n).collect();
     let base_knobs = calibrate::knobs(&[])?;
     if job.stop_after == Some(StopAfter::Start) {
-        eprintln!("diagnose: scoring the starting model on {n} tests (--stop-after start)");
+        crate::progress::note(&format!(
+            "diagnose: scoring the starting model on {n} tests (--stop-after start)"
+        ));
     } else {
-        eprintln!(
+        crate::progress::note(&format!(
             "diagnose: calibrating the baseline ({}) on {n} tests, budget {}",
             base_knobs
                 .iter()
@@ -66,21 +68,21 @@ pub(crate) fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[LabTest]) -> Resu
                 .collect::<Vec<_>>()
                 .join(", "),
             job.budget
-        );
+        ));
     }
     let start_error = diagnose::rms(ev.scores(&job.start, &all)?.iter().map(|s| s.error));
-    eprintln!(
+    crate::progress::note(&format!(
         "start model: error {start_error:.4} on {n} tests ({} replica specimen(s))",
         ev.specs.len()
-    );
+    ));
     if job.stop_after == Some(StopAfter::Start) {
         return Ok(Reached::Start { start_error });
     }
     let (baseline, baseline_error) = ev.fit(&base_knobs, &job.start, &all, job.budget, RHO_BASE)?;
-    eprintln!(
+    crate::progress::note(&format!(
         "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",
         ev.runs()
-    );
+    ));
     if job.stop_after == Some(StopAfter::Baseline) {
         return Ok(Reached::Baseline {
             start_error,
@@ -118,13 +120,13 @@ pub(crate) fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[LabTest]) -> Resu
         }
         signature_models.push(list);
     }
-    eprintln!(
+    crate::progress::note(&format!(
         "signatures: each of {} base knobs and {} effect(s) at {:?} x their useful maximum on the calibrated baseline, on the same replicas: {} model runs",
         base_knobs.len(),
         effects.len(),
         SIGNATURE_AT,
         (models.len() - 1) * n
-    );
+    ));
     let pairs: Vec<(Model, usize)> = models
         .iter()
         .flat_map(|m| all.iter().map(move |&i| (*m, i)))
