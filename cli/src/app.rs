@@ -39,7 +39,7 @@ pub enum Command {
     Twhc(Box<crate::cmd::twhc::TwhcArgs>),
     /// Continue a checkpointed run (triaxial, uniaxial, twhc, sweep, calibrate, diagnose) in its output folder.
     Resume(crate::cmd::resume::ResumeArgs),
-    /// Run a triaxial, uniaxial or twhc folder again from its summary.json's settings, into a new folder.
+    /// Run a folder's command again (triaxial, uniaxial, twhc, compare, calibrate, sweep, diagnose) from its own record, into a new folder.
     Rerun(crate::cmd::rerun::RerunArgs),
     /// Compare the model with measured curves or lab properties, per test and stage.
     Compare(crate::cmd::compare::CompareArgs),
