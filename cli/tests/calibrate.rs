@@ -532,7 +532,18 @@ fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
                 stack.push(path);
             } else {
                 let rel = path.strip_prefix(dir).unwrap().display().to_string();
-                v.push((rel, std::fs::read(&path).unwrap()));
+                let mut bytes = std::fs::read(&path).unwrap();
+                if rel == "calibrate.json" {
+                    // Its record of the flags holds the thread count it was given (for
+                    // `rerun`), the one line a thread count may change.
+                    let text = String::from_utf8(bytes).unwrap();
+                    let kept: Vec<&str> = text
+                        .lines()
+                        .filter(|l| !l.trim_start().starts_with("\"threads\":"))
+                        .collect();
+                    bytes = kept.join("\n").into_bytes();
+                }
+                v.push((rel, bytes));
             }
         }
     }

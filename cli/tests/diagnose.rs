@@ -478,10 +478,12 @@ fn a_diagnosis_killed_mid_run_resumes_to_the_same_bytes() {
         "baseline.toml",
         "specimen-2.txt",
     ] {
-        // The reproduce commands name each run's own thread count; nothing else may differ.
+        // The reproduce commands and the record of the flags name each run's own thread
+        // count; nothing else may differ.
         let a = std::fs::read_to_string(whole.join(f))
             .unwrap()
-            .replace("--threads 2", "--threads 1");
+            .replace("--threads 2", "--threads 1")
+            .replace("\"threads\": 2", "\"threads\": 1");
         let b = std::fs::read_to_string(cut.join(f)).unwrap();
         assert_eq!(
             a.replace(&whole.display().to_string(), "DIR"),
