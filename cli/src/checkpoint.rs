@@ -34,8 +34,10 @@ const MAGIC: &[u8; 8] = b"dem-ckpt";
 /// travel; 9: diagnose's TWHC tests, eleven feature slots and a curve's kind in each run's mean;
 /// 10: the compression driver's snapshot frames (candidates kept, the peak's state) in place
 /// of its snapshot times; 11: with them, the compression and TWHC jobs' settings, for
-/// summary.json and `dem-cli rerun` (two branches each took 10 the same day); 12: each wall's
-/// last force and velocity in the compression driver's state, for its work's booking.
+/// summary.json and `dem-cli rerun` (two branches each took 10 the same day); 12: the calibrate,
+/// diagnose and sweep jobs' records (crate::output::record), for their JSON and `rerun`, and
+/// each wall's last force and velocity in the compression driver's state, for its work's
+/// booking (two branches of one day, landed together).
 pub const FORMAT: u32 = 12;
 /// Default interval between checkpoints, steps: about a minute and a half of the full default
 /// specimen on 2 cores, and a negligible cost (one file of a few MB) at that interval.
@@ -253,11 +255,11 @@ pub fn resume_cache<J: DeserializeOwned, C: DeserializeOwned>(
     let job: J = decode(&c.config, "configuration")?;
     let cache: Vec<C> = decode(&c.driver, &format!("{unit} cache"))?;
     clean_temporaries(dir)?;
-    eprintln!(
+    crate::progress::note(&format!(
         "resuming {command} in {}: {} {unit}(s) cached, replaying",
         dir.display(),
         cache.len()
-    );
+    ));
     Ok((job, cache))
 }
 

@@ -27,7 +27,7 @@ use crate::error::{CliError, Result};
 use crate::output::{atomic, create_dir};
 use crate::specimen::Specimen;
 use dem_core::law::effects::EFFECTS;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::sync::Mutex;
 
@@ -41,15 +41,17 @@ pub const DEFAULT_BUDGET: usize = 20;
 pub const REPLICA_DISKS: usize = 1200;
 
 /// Flags of `dem-cli diagnose`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct DiagnoseArgs {
     /// The campaign (two or more curves: triaxial and uniaxial, and TWHC tests beside them)
     /// and the model runs.
     #[command(flatten)]
+    #[serde(flatten)]
     pub campaign: CampaignArgs,
     /// Output folder and --json.
     #[command(flatten)]
+    #[serde(flatten)]
     pub output: OutputArgs,
     /// The effects to try, comma-separated (default: every registered effect; `dem-cli
     /// effects` lists them).
@@ -60,6 +62,7 @@ pub struct DiagnoseArgs {
     pub budget: usize,
     /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
+    #[serde(flatten)]
     pub setup: ModelRunArgs,
     /// Stop early: `start` once the starting model's error on the campaign is known (a few
     /// model runs: how well does this model fit?), `baseline` once the baseline is
@@ -122,7 +125,7 @@ pub const MIN_REPLICAS_WITHOUT_PRIOR: usize = 3;
 /// Runs the diagnosis.
 pub fn run(a: &DiagnoseArgs) -> Result<()> {
     let c = &a.campaign;
-    c.validate()?;
+    c.validate(crate::lab::triaxial::DEFAULT_MAX_STRAIN)?;
     a.setup.run.validate()?;
     let start = a.setup.model.resolve()?;
     // The baseline's calibration moves the base knobs (an effect's, those and its value).
@@ -165,6 +168,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         campaign_replicas: a.campaign_replicas,
         noise_prior: a.noise_prior,
         grid: Vec::new(),
+        record: String::new(),
     };
     if job.campaign_replicas > MAX_CAMPAIGN_REPLICAS {
         return Err(CliError::bad(
@@ -234,6 +238,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
             ),
         ));
     }
+    let specs = parse_replicas(&job.specimens, "the diagnosis's")?;
+    job.record = crate::output::record::record(a, &c.measured, &specs)?;
     create_dir(&dir)?;
     write_replicas(&dir, &job.specimens)?;
     atomic::write(&dir.join("start.toml"), job.start.to_toml().as_bytes())?;
@@ -361,7 +367,7 @@ fn finish_early(
         "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
         "error": POINTWISE_ERROR,
     });
-    let json = write_json(dir, &v)?;
+    let json = write_json(dir, &crate::output::record::add(v, &job.record))?;
     checkpoint::remove(dir)?;
     if job.json {
         println!("{json}");

@@ -30,7 +30,7 @@ use std::path::Path;
 pub const MAX_VALUES: usize = 32;
 
 /// Flags of `dem-cli sweep`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct SweepArgs {
     /// The parameter and its values, e.g. `kratio=0.5,1,1.5`; `emod+pb_emod=500,1000` sets
@@ -55,13 +55,16 @@ pub struct SweepArgs {
     pub output_every: f64,
     /// Output folder and --json.
     #[command(flatten)]
+    #[serde(flatten)]
     pub output: OutputArgs,
     /// The material, threads and seed, precision, the specimen.
     #[command(flatten)]
+    #[serde(flatten)]
     pub setup: ModelRunArgs,
     /// Checkpoints (each value's, every STEPS of its own steps) and the time step's safety
     /// factor.
     #[command(flatten)]
+    #[serde(flatten)]
     pub control: ControlArgs,
 }
 
@@ -108,6 +111,9 @@ pub struct SweepReport {
     pub rows: Vec<SweepRow>,
     /// Settings and the base model.
     pub settings: serde_json::Value,
+    /// The sweep's record of its run (crate::output::record), for `dem-cli rerun`.
+    #[serde(flatten)]
+    pub record: serde_json::Map<String, serde_json::Value>,
 }
 
 /// Parses `NAME=v1,v2,...` into the names and the values.
@@ -157,6 +163,8 @@ struct Job {
     /// The specimen file's text (exact: it round-trips bit for bit).
     specimen: String,
     checkpoint_every: u64,
+    /// sweep.json's record of the run (crate::output::record), made at the start.
+    record: String,
 }
 
 /// A value's test once it has ended: what the outputs are made of.
@@ -248,6 +256,7 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         json: a.output.json,
         specimen: spec.to_text(),
         checkpoint_every: a.control.checkpoint_every,
+        record: crate::output::record::record(a, &[], std::slice::from_ref(&spec))?,
     };
     // Every value's test is built before the folder appears, so that what a test refuses (a
     // specimen of the wrong shape, a world beyond the memory) is refused before any output.
@@ -501,6 +510,7 @@ fn write_outputs(
             }),
             job.cfg.loading,
         ),
+        record: crate::output::record::keys(&job.record),
     };
     let mut table = csv::Table::new([
         label.as_str(),
