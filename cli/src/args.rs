@@ -73,9 +73,6 @@ pub struct PrecisionArgs {
 pub struct RunArgs {
     /// Threads for force evaluation (results are identical for any count).
     #[arg(long, default_value_t = default_threads())]
-    // Not recorded: it shapes no result, and a record that held it would make a run's files
-    // differ with the thread count; `rerun` takes the machine's.
-    #[serde(skip, default = "default_threads")]
     pub threads: usize,
     /// Random seed of the packing (and of per-bond draws).
     #[arg(long, default_value_t = 1)]
