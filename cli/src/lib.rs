@@ -10,6 +10,7 @@ pub mod cmd;
 pub mod compare;
 pub mod diagnose;
 pub mod error;
+pub mod exec;
 pub mod genesis;
 pub mod interrupt;
 pub mod kept_state;

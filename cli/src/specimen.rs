@@ -25,7 +25,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 /// The outline the disks were packed in (mm, like the file).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Shape {
     /// A `width x height` rectangle with its lower-left corner at the origin, mm.
     Rectangle {
@@ -45,7 +45,7 @@ pub enum Shape {
 
 /// A packed specimen, in the file's units (mm and MPa) so that writing it and reading it back
 /// is exact; [`Specimen::disk_si`] gives metres for the kernel.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Specimen {
     /// Outline.
     pub shape: Shape,

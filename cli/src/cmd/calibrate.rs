@@ -15,7 +15,7 @@ use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::{CampaignArgs, ScalarRunArgs};
 use crate::compare::campaign::{self, Measured, Property};
-use crate::compare::{build_report, report, run_campaign_with, Outcome, RunSettings};
+use crate::compare::{build_report, report, run_campaign, Outcome, RunSettings};
 use crate::error::{CliError, Result};
 use crate::lab::Precision;
 use crate::model::Model;
@@ -329,7 +329,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
         Vec::new()
     };
     let error_of = |m: &Model| -> Result<(f64, Vec<Outcome>)> {
-        let outcomes = run_campaign_with(
+        let outcomes = run_campaign(
             &measured,
             &specs,
             &annuli,

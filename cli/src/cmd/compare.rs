@@ -157,6 +157,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         &model,
         &settings,
         max_strain,
+        false,
         &pool,
         &|| bar.inc(1),
     )?;

@@ -424,6 +424,7 @@ fn finish(
             m,
             &settings,
             0.05,
+            false,
             pool,
             &|| bar.inc(1),
         )?;

@@ -14,6 +14,7 @@ use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
 use crate::checkpoint::{self, Checkpoint, Stint};
 use crate::cmd::compare::check_rates;
 use crate::error::{CliError, Result};
+use crate::exec::{self, Task};
 use crate::lab::triaxial::{
     summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig, DEFAULT_MAX_STRAIN,
 };
@@ -22,7 +23,6 @@ use crate::model::Model;
 use crate::output::{atomic, create_dir, csv, plot};
 use crate::specimen::Specimen;
 use dem_core::Real;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -169,7 +169,7 @@ struct Job {
 
 /// A value's test once it has ended: what the outputs are made of.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct Finished {
+pub struct Finished {
     curve: Vec<CurvePoint>,
     stop_reason: String,
     /// The instability's message, when the value went unstable.
@@ -186,13 +186,30 @@ enum Progress {
 }
 
 /// Where a value's test stands after this invocation.
-enum Outcome {
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub enum Outcome {
     /// Ended (to a stop rule, or unstable).
     Done(Finished),
     /// Stopped by Ctrl-C (its part checkpointed); the curve so far.
     Interrupted(Finished),
     /// Not begun before Ctrl-C.
     NotStarted,
+}
+
+/// One value's test, as the run executor makes it: from its start or from its checkpointed
+/// state, to its end.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ValueTask {
+    k: usize,
+    model: Model,
+    cfg: TriaxialConfig,
+    controls: Controls,
+    precision: Precision,
+    checkpoint_every: u64,
+    /// The sweep's folder, where the leader checkpoints the running test.
+    dir: std::path::PathBuf,
+    /// The test's state checkpointed by an earlier invocation.
+    prior: Option<Checkpoint>,
 }
 
 /// The checkpoint part of value `k`.
@@ -283,7 +300,8 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         job.values.len(),
         job.threads.min(job.values.len())
     );
-    execute(&dir, &job, &spec, true)
+    let fresh = job.values.iter().map(|_| None).collect();
+    execute(&dir, &job, &spec, fresh)
 }
 
 /// Continues the sweep checkpointed in `dir` (called by `dem-cli resume`).
@@ -306,21 +324,58 @@ pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
         dir.display(),
         job.values.len()
     );
-    execute(dir, &job, &spec, false)
+    execute(dir, &job, &spec, prior)
 }
 
-fn execute(dir: &Path, job: &Job, spec: &Specimen, fresh: bool) -> Result<()> {
+fn execute(dir: &Path, job: &Job, spec: &Specimen, prior: Vec<Option<Progress>>) -> Result<()> {
     crate::interrupt::install();
     let pool = crate::args::thread_pool(job.threads)?;
-    let outcomes: Vec<Outcome> = pool.install(|| {
-        (0..job.values.len())
-            .into_par_iter()
-            .map(|k| match job.precision {
-                Precision::F32 => value::<f32>(dir, job, spec, k, fresh),
-                Precision::F64 => value::<f64>(dir, job, spec, k, fresh),
-            })
-            .collect::<Result<Vec<_>>>()
-    })?;
+    // The values that have ended are read back; the others are one batch of the executor.
+    let mut outcomes: Vec<Option<Outcome>> = Vec::with_capacity(job.values.len());
+    let mut tasks = Vec::new();
+    for (k, p) in prior.into_iter().enumerate() {
+        let prior = match p {
+            Some(Progress::Finished(f)) => {
+                outcomes.push(Some(Outcome::Done(f)));
+                continue;
+            }
+            Some(Progress::Running(c)) => Some(c),
+            None => None,
+        };
+        outcomes.push(None);
+        tasks.push(Task::Sweep(ValueTask {
+            k,
+            model: job.models[k],
+            cfg: job.cfg,
+            controls: job.controls,
+            precision: job.precision,
+            checkpoint_every: job.checkpoint_every,
+            dir: dir.to_path_buf(),
+            prior,
+        }));
+    }
+    let ks: Vec<usize> = (0..outcomes.len())
+        .filter(|&k| outcomes[k].is_none())
+        .collect();
+    let watch = Finishing { dir, job, ks: &ks };
+    let on = exec::Specimens {
+        specs: std::slice::from_ref(spec),
+        annuli: &[],
+    };
+    for (k, out) in ks.iter().zip(exec::run_batch(&pool, on, &tasks, &watch)?) {
+        match out {
+            exec::Output::Sweep(o) => outcomes[*k] = Some(o),
+            _ => {
+                return Err(CliError::Other(
+                    "internal: a sweep's run of a campaign".into(),
+                ))
+            }
+        }
+    }
+    let outcomes: Vec<Outcome> = outcomes
+        .into_iter()
+        .map(|o| o.unwrap_or(Outcome::NotStarted))
+        .collect();
     let interrupted = outcomes
         .iter()
         .filter(|o| !matches!(o, Outcome::Done(_)))
@@ -378,37 +433,68 @@ fn execute(dir: &Path, job: &Job, spec: &Specimen, fresh: bool) -> Result<()> {
     Ok(())
 }
 
-/// Runs (or resumes, or reads back) value `k`'s test to its end or to Ctrl-C.
-fn value<R: Real>(
-    dir: &Path,
-    job: &Job,
-    spec: &Specimen,
-    k: usize,
-    fresh: bool,
-) -> Result<Outcome> {
-    let model = &job.models[k];
-    let prior = if fresh {
-        None
-    } else {
-        checkpoint::read_part::<Progress>(dir, &part(k))?
-    };
-    let mut t = match prior {
-        Some(Progress::Finished(f)) => return Ok(Outcome::Done(f)),
-        Some(Progress::Running(c)) => {
+/// Records each value as its test ends: its part of the checkpoint, a line on stderr.
+struct Finishing<'a> {
+    dir: &'a Path,
+    job: &'a Job,
+    /// The value of each run of the batch.
+    ks: &'a [usize],
+}
+
+impl exec::Watch for Finishing<'_> {
+    fn after(&self, i: usize, out: &exec::Output) -> Result<()> {
+        let exec::Output::Sweep(Outcome::Done(f)) = out else {
+            return Ok(());
+        };
+        let (job, k) = (self.job, self.ks[i]);
+        checkpoint::write_part(self.dir, &part(k), &Progress::Finished(f.clone()))?;
+        eprintln!(
+            "  {}={}: {}",
+            job.label,
+            job.values[k],
+            match &f.unstable {
+                None => format!("peak q {:.3} MPa", summarise(&f.curve).peak_q / 1e6),
+                Some(_) => "unstable (the curve ends there)".to_string(),
+            }
+        );
+        Ok(())
+    }
+}
+
+/// Runs (or resumes) value `v`'s test on `spec` to its end or to Ctrl-C; the `leader` (the
+/// process that writes the outputs) checkpoints it as it goes, another rank does not.
+pub(crate) fn run_value(v: &ValueTask, spec: &Specimen, leader: bool) -> Result<Outcome> {
+    match v.precision {
+        Precision::F32 => value::<f32>(v, spec, leader),
+        Precision::F64 => value::<f64>(v, spec, leader),
+    }
+}
+
+fn value<R: Real>(v: &ValueTask, spec: &Specimen, leader: bool) -> Result<Outcome> {
+    let (dir, k) = (v.dir.as_path(), v.k);
+    let mut t = match &v.prior {
+        Some(c) => {
             let st: DriverState = checkpoint::decode(&c.driver, "driver state")?;
-            Test::<R>::resume(spec, model, &job.cfg, job.controls, &c.world, st)?
+            Test::<R>::resume(spec, &v.model, &v.cfg, v.controls, &c.world, st)?
         }
         None => {
             if crate::interrupt::requested() {
                 return Ok(Outcome::NotStarted);
             }
-            let t = Test::<R>::new(spec, model, &job.cfg, job.controls)?;
-            save(dir, k, &t)?;
+            let t = Test::<R>::new(spec, &v.model, &v.cfg, v.controls)?;
+            if leader {
+                save(dir, k, &t)?;
+            }
             t
         }
     };
-    let stint = checkpoint::advance(&mut t, job.checkpoint_every, &mut |_| {}, |t| {
-        save(dir, k, t)
+    let every = if leader { v.checkpoint_every } else { 0 };
+    let stint = checkpoint::advance(&mut t, every, &mut |_| {}, |t| {
+        if leader {
+            save(dir, k, t)
+        } else {
+            Ok(())
+        }
     })?;
     let r = t.result();
     let mut f = Finished {
@@ -422,16 +508,6 @@ fn value<R: Real>(
         Stint::Failed(CliError::Unstable(m)) => f.unstable = Some(m),
         Stint::Failed(e) => return Err(e),
     }
-    checkpoint::write_part(dir, &part(k), &Progress::Finished(f.clone()))?;
-    eprintln!(
-        "  {}={}: {}",
-        job.label,
-        job.values[k],
-        match &f.unstable {
-            None => format!("peak q {:.3} MPa", summarise(&f.curve).peak_q / 1e6),
-            Some(_) => "unstable (the curve ends there)".to_string(),
-        }
-    );
     Ok(Outcome::Done(f))
 }
 

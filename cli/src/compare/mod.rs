@@ -20,12 +20,12 @@ pub mod report;
 pub mod twhc;
 
 use crate::error::{CliError, Result};
+use crate::exec::{self, Task};
 use crate::lab::triaxial::{self, summarise, CurvePoint, TriaxialConfig, TriaxialResult};
 use crate::lab::Precision;
 use crate::model::Model;
 use crate::specimen::Specimen;
 use campaign::{CurveTest, Measured, Property, TwhcTest};
-use rayon::prelude::*;
 
 /// Stage names, in curve order.
 pub const STAGES: [&str; 5] = ["elastic", "pre_peak", "peak", "post_peak", "residual"];
@@ -290,7 +290,7 @@ pub fn compare_curve_whole(m: &CurveTest, model: &[CurvePoint]) -> CurveComparis
 }
 
 /// How the model is run for a comparison or a sweep (SI).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub struct RunSettings {
     /// Axial strain rate, 1/s.
     pub strain_rate: f64,
@@ -400,30 +400,6 @@ pub fn check_twhc(t: &TwhcTest, rmin: f64, rratio: f64) -> Result<()> {
     twhc::check_resolution(&t.name, rmin, rratio)
 }
 
-/// Runs the model through every measured test on every replica specimen, in parallel on
-/// `pool` (each run on one thread, so the results do not depend on the pool's size), and
-/// gives each test the mean curve over the replicas (replica `k` runs with the seed plus `k`,
-/// as diagnose's runs do; one specimen gives its run unchanged). `max_strain` bounds the runs
-/// behind scalar properties, curves go as far as [`model_max_strain`]. TWHC tests run on
-/// `annuli` ([`twhc::annuli`]; empty when the campaign has none). A mean result keeps
-/// the first replica's bookkeeping (particles, bonds, steps, stop reason). `done` is called
-/// as each run ends (from the pool's threads), for a progress display.
-#[allow(clippy::too_many_arguments)]
-pub fn run_campaign(
-    measured: &[Measured],
-    specs: &[Specimen],
-    annuli: &[Specimen],
-    model: &Model,
-    settings: &RunSettings,
-    max_strain: f64,
-    pool: &rayon::ThreadPool,
-    done: &(dyn Fn() + Sync),
-) -> Result<Vec<Outcome>> {
-    run_campaign_with(
-        measured, specs, annuli, model, settings, max_strain, false, pool, done,
-    )
-}
-
 /// Whether a campaign's comparison needs the model's curves past their peaks: a measured curve
 /// with points after its peak stage begins falling (the `post_peak` and `residual` stages, and
 /// the end of the `peak` stage), or a measured residual stress. `calibrate --stop-at-peak`
@@ -443,11 +419,19 @@ pub fn needs_post_peak(measured: &[Measured]) -> Option<String> {
     })
 }
 
-/// [`run_campaign`], with `stop_at_peak` ending every compression run once its peak is
-/// confirmed (see [`triaxial::Controls::stop_at_peak`]; for campaigns that
-/// [`needs_post_peak`] finds nothing in).
+/// Runs the model through every measured test on every replica specimen, as one batch of the
+/// run executor ([`exec::run_batch`]: on `pool`, or on the ranks of an MPI job; each run on
+/// one thread, so the results do not depend on where it ran), and gives each test the mean
+/// curve over the replicas (replica `k` runs with the seed plus `k`, as diagnose's runs do;
+/// one specimen gives its run unchanged). `max_strain` bounds the runs behind scalar
+/// properties, curves go as far as [`model_max_strain`]; `stop_at_peak` ends every
+/// compression run once its peak is confirmed (see [`triaxial::Controls::stop_at_peak`]; for
+/// campaigns that [`needs_post_peak`] finds nothing in). TWHC tests run on `annuli`
+/// ([`twhc::annuli`]; empty when the campaign has none). A mean result keeps the first
+/// replica's bookkeeping (particles, bonds, steps, stop reason). `done` is called as each run
+/// ends, for a progress display.
 #[allow(clippy::too_many_arguments)]
-pub fn run_campaign_with(
+pub fn run_campaign(
     measured: &[Measured],
     specs: &[Specimen],
     annuli: &[Specimen],
@@ -462,6 +446,11 @@ pub fn run_campaign_with(
         if let (Measured::Twhc(t), Some(a)) = (m, annuli.first()) {
             check_twhc(t, a.rmin, a.rratio)?;
         }
+    }
+    if annuli.is_empty() && measured.iter().any(|m| matches!(m, Measured::Twhc(_))) {
+        return Err(CliError::Other(
+            "internal: TWHC tests without annuli".into(),
+        ));
     }
     // The runs each test needs: none for a table of bulk density alone.
     let plan: Vec<Option<(f64, f64, bool, RunSettings)>> = measured
@@ -481,63 +470,56 @@ pub fn run_campaign_with(
             Measured::Twhc(_) => None,
         })
         .collect();
-    let runs: Vec<(usize, usize)> = plan
-        .iter()
-        .enumerate()
-        .filter(|p| p.1.is_some())
-        .flat_map(|(i, _)| (0..specs.len()).map(move |k| (i, k)))
-        .collect();
-    let results: Vec<TriaxialResult> = pool.install(|| {
-        runs.par_iter()
-            .map(|&(i, k)| {
-                let (confining, strain, post_peak_stop, mine) = plan[i].expect("planned");
-                let controls = triaxial::Controls {
-                    post_peak_stop,
-                    stop_at_peak,
-                    ..Default::default()
-                };
-                let r = run_test_controlled(
-                    &specs[k],
-                    model,
-                    &mine.replica(k),
-                    confining,
-                    strain,
-                    controls,
-                );
-                done();
-                r
-            })
-            .collect::<Result<Vec<_>>>()
-    })?;
-    let holes: Vec<(usize, usize)> = measured
-        .iter()
-        .enumerate()
-        .filter(|(_, m)| matches!(m, Measured::Twhc(_)))
-        .flat_map(|(i, _)| (0..annuli.len()).map(move |k| (i, k)))
-        .collect();
-    if annuli.is_empty() && measured.iter().any(|m| matches!(m, Measured::Twhc(_))) {
-        return Err(CliError::Other(
-            "internal: TWHC tests without annuli".into(),
-        ));
+    // The compression runs, test by test, then the TWHC runs.
+    let mut tasks: Vec<Task> = Vec::new();
+    for p in plan.iter().flatten() {
+        let &(confining, strain, post_peak_stop, mine) = p;
+        tasks.extend((0..specs.len()).map(|k| Task::Compression {
+            replica: k,
+            model: *model,
+            settings: mine.replica(k),
+            confining,
+            max_strain: strain,
+            controls: triaxial::Controls {
+                post_peak_stop,
+                stop_at_peak,
+                ..Default::default()
+            },
+        }));
     }
-    let mut hole_runs = pool
-        .install(|| {
-            holes
-                .par_iter()
-                .map(|&(i, k)| match &measured[i] {
-                    Measured::Twhc(t) => {
-                        let r = twhc::run(t, &annuli[k], model, &settings.replica(k));
-                        done();
-                        r
-                    }
-                    _ => Err(CliError::Other(
-                        "internal: a TWHC run of another test".into(),
-                    )),
-                })
-                .collect::<Result<Vec<_>>>()
-        })?
-        .into_iter();
+    for m in measured {
+        if let Measured::Twhc(t) = m {
+            tasks.extend((0..annuli.len()).map(|k| Task::Twhc {
+                replica: k,
+                test: t.clone(),
+                model: *model,
+                settings: settings.replica(k),
+            }));
+        }
+    }
+    struct Counted<'a>(&'a (dyn Fn() + Sync));
+    impl exec::Watch for Counted<'_> {
+        fn after(&self, _: usize, _: &exec::Output) -> Result<()> {
+            (self.0)();
+            Ok(())
+        }
+    }
+    let on = exec::Specimens { specs, annuli };
+    let mut results = Vec::new();
+    let mut hole_runs = Vec::new();
+    for out in exec::run_batch(pool, on, &tasks, &Counted(done))? {
+        match out {
+            exec::Output::Compression(c) => results.push(c.result()?),
+            exec::Output::Twhc(c) => hole_runs.push(c),
+            exec::Output::Sweep(_) => {
+                return Err(CliError::Other(
+                    "internal: a sweep's run in a campaign".into(),
+                ))
+            }
+        }
+    }
     let mut results = results.into_iter();
+    let mut hole_runs = hole_runs.into_iter();
     let mut outcomes = Vec::new();
     for (m, p) in measured.iter().zip(&plan) {
         let mean = match p {

@@ -10,9 +10,9 @@ use crate::diagnose::job::Job;
 use crate::diagnose::lab::{LabTest, Raw, Run};
 use crate::diagnose::{self, Score};
 use crate::error::{CliError, Result};
+use crate::exec::{self, Task};
 use crate::model::Model;
 use crate::specimen::Specimen;
-use rayon::prelude::*;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -65,9 +65,9 @@ impl Evaluator<'_> {
         Ok(self.assess(pairs)?.into_iter().map(|a| a.score).collect())
     }
 
-    /// The runs of `(model, test)` pairs: the cached ones at once, the others run in
-    /// parallel (one thread each, each over the replica specimens), each cached and
-    /// checkpointed as it finishes.
+    /// The runs of `(model, test)` pairs: the cached ones at once, the others as one batch of
+    /// the run executor (one run per replica specimen, each on one thread), each pair cached
+    /// and checkpointed as its last replica's run ends.
     pub(crate) fn assess(&self, pairs: &[(Model, usize)]) -> Result<Vec<Run>> {
         let keys: Vec<(u64, usize)> = pairs
             .iter()
@@ -83,26 +83,31 @@ impl Evaluator<'_> {
         // A handful of runs (one COBYLA evaluation) ends before a counter says anything.
         let progress =
             (missing.len() > 4).then(|| crate::progress::counter(missing.len(), "model runs"));
-        let done = self.pool.install(|| {
-            missing.par_iter().try_for_each(|&j| -> Result<()> {
-                if crate::interrupt::requested() {
-                    return Err(self.interrupted());
-                }
+        let r = self.specs.len();
+        let tasks: Vec<Task> = missing
+            .iter()
+            .flat_map(|&j| {
                 let (m, i) = &pairs[j];
-                let t = &self.tests[*i];
-                let raws: Vec<Raw> = (0..self.specs.len())
-                    .into_par_iter()
-                    .map(|k| t.run(&self.specs[k], self.annuli.get(k), m, &self.settings, k))
-                    .collect::<Result<_>>()?;
-                let run = t.evaluate(&raws, &self.masks[*i]);
-                self.cache.lock().expect("cache").insert(keys[j], run);
-                self.save()?;
-                if let Some(p) = &progress {
-                    p.inc(1);
-                }
-                Ok(())
+                (0..r).map(move |k| self.tests[*i].task(m, &self.settings, k))
             })
-        });
+            .collect();
+        let gather = Gather {
+            ev: self,
+            pairs,
+            keys: &keys,
+            missing: &missing,
+            raws: Mutex::new(vec![vec![None; r]; missing.len()]),
+            progress: progress.as_ref(),
+        };
+        let done = exec::run_batch(
+            self.pool,
+            exec::Specimens {
+                specs: self.specs,
+                annuli: self.annuli,
+            },
+            &tasks,
+            &gather,
+        );
         if let Some(p) = &progress {
             p.finish_and_clear();
         }
@@ -190,6 +195,53 @@ impl Evaluator<'_> {
         }
         let (e, m) = best.into_inner();
         Ok((m, e))
+    }
+}
+
+/// Collects a batch's replica runs by pair: a pair's run is read, cached and checkpointed as
+/// soon as all its replicas have ended, so a job stopped midway keeps every finished pair.
+struct Gather<'a, 'b> {
+    ev: &'a Evaluator<'b>,
+    pairs: &'a [(Model, usize)],
+    keys: &'a [CacheKey],
+    /// The pairs run, by their index in `pairs`.
+    missing: &'a [usize],
+    raws: Mutex<Vec<Vec<Option<Raw>>>>,
+    progress: Option<&'a crate::progress::Progress>,
+}
+
+impl exec::Watch for Gather<'_, '_> {
+    fn before(&self) -> Result<()> {
+        if crate::interrupt::requested() {
+            return Err(self.ev.interrupted());
+        }
+        Ok(())
+    }
+
+    fn after(&self, t: usize, out: &exec::Output) -> Result<()> {
+        let r = self.ev.specs.len();
+        let (n, k) = (t / r, t % r);
+        let raws: Vec<Raw> = {
+            let mut all = self.raws.lock().expect("raws");
+            all[n][k] = Some(Raw::of(out)?);
+            if all[n].iter().any(Option::is_none) {
+                return Ok(());
+            }
+            all[n].iter_mut().filter_map(Option::take).collect()
+        };
+        let j = self.missing[n];
+        let i = self.pairs[j].1;
+        let run = self.ev.tests[i].evaluate(&raws, &self.ev.masks[i]);
+        self.ev
+            .cache
+            .lock()
+            .expect("cache")
+            .insert(self.keys[j], run);
+        self.ev.save()?;
+        if let Some(p) = self.progress {
+            p.inc(1);
+        }
+        Ok(())
     }
 }
 

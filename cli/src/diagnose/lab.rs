@@ -12,14 +12,13 @@
 use super::curve::{self, Score};
 use super::features::{self, Sampled, Values, COUNT};
 use crate::compare::campaign::{CurveTest, TwhcTest};
-use crate::compare::{
-    interpolate, mean_curve, model_max_strain, run_test, settings_for, twhc, RunSettings,
-};
-use crate::error::Result;
+use crate::compare::{interpolate, mean_curve, model_max_strain, settings_for, twhc, RunSettings};
+use crate::error::{CliError, Result};
+use crate::exec::{Output, Task};
+use crate::lab::triaxial::Controls;
 use crate::lab::triaxial::CurvePoint;
 use crate::lab::twhc::TwhcPoint;
 use crate::model::Model;
-use crate::specimen::Specimen;
 use serde::{Deserialize, Serialize};
 
 /// The pressure a TWHC test of the next test's grid ramps to at most, Pa: far past the
@@ -64,6 +63,19 @@ pub enum Raw {
     Curve(Vec<CurvePoint>),
     /// A TWHC curve.
     Twhc(Vec<TwhcPoint>),
+}
+
+impl Raw {
+    /// A replica's curve from the run executor's result.
+    pub fn of(out: &Output) -> Result<Raw> {
+        match out {
+            Output::Compression(c) => Ok(Raw::Curve(c.curve().to_vec())),
+            Output::Twhc(c) => Ok(Raw::Twhc(c.clone())),
+            Output::Sweep(_) => Err(CliError::Other(
+                "internal: a sweep's run in a diagnosis".into(),
+            )),
+        }
+    }
 }
 
 impl LabTest {
@@ -116,35 +128,27 @@ impl LabTest {
         })
     }
 
-    /// Runs the model through the test on replica `k` (`spec` the replica's specimen,
-    /// `annulus` the annulus cut from it), single-threaded.
-    pub fn run(
-        &self,
-        spec: &Specimen,
-        annulus: Option<&Specimen>,
-        m: &Model,
-        s: &RunSettings,
-        k: usize,
-    ) -> Result<Raw> {
+    /// The run of the model through the test on replica `k` (a TWHC test on the annulus cut
+    /// from the replica), for the run executor.
+    pub fn task(&self, m: &Model, s: &RunSettings, k: usize) -> Task {
         match self {
-            LabTest::Curve(t) => run_test(
-                spec,
-                m,
-                &settings_for(t, s).replica(k),
-                t.confining,
-                model_max_strain(t),
-                false,
-            )
-            .map(|r| Raw::Curve(r.curve)),
-            LabTest::Twhc { test, .. } => {
-                let a = annulus.ok_or_else(|| {
-                    crate::error::CliError::Other(format!(
-                        "test {}: no annulus was cut for a TWHC run",
-                        test.name
-                    ))
-                })?;
-                twhc::run(test, a, m, &s.replica(k)).map(Raw::Twhc)
-            }
+            LabTest::Curve(t) => Task::Compression {
+                replica: k,
+                model: *m,
+                settings: settings_for(t, s).replica(k),
+                confining: t.confining,
+                max_strain: model_max_strain(t),
+                controls: Controls {
+                    post_peak_stop: false,
+                    ..Default::default()
+                },
+            },
+            LabTest::Twhc { test, .. } => Task::Twhc {
+                replica: k,
+                test: test.clone(),
+                model: *m,
+                settings: s.replica(k),
+            },
         }
     }
 

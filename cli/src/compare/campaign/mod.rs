@@ -63,7 +63,7 @@ impl Kind {
 }
 
 /// Where a test came from, for error messages and the report.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Origin {
     /// The file, as given.
     pub file: String,
@@ -98,7 +98,7 @@ pub struct CurveTest {
 }
 
 /// A measured TWHC curve: borehole convergence against the external pressure.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TwhcTest {
     /// Test name.
     pub name: String,
