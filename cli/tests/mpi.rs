@@ -4,7 +4,8 @@
 //! with both serving ranks making runs; ranks started on different command lines stop with
 //! exit code 2 before any run or folder; a sweep whose serving rank is killed with SIGKILL
 //! midway ends the job non-zero within a minute, keeps every value that had finished, and
-//! `dem-cli resume` (without MPI) finishes it to the bytes of a sweep never stopped.
+//! `dem-cli resume` (without MPI) finishes it to the bytes of a sweep never stopped; a diagnosis
+//! killed so, resumed under MPI, keeps its finished runs and ends with the local bytes.
 #![cfg(feature = "mpi")]
 
 use std::path::{Path, PathBuf};
@@ -176,6 +177,36 @@ fn a_diagnosis_under_mpi_writes_the_bytes_of_the_local_diagnosis() {
     a.push("--specimen".into());
     a.push(specimen().display().to_string());
     same_with_and_without_mpi(&d, &a);
+    // Its serving rank killed midway, then resumed under MPI: the local diagnosis's bytes.
+    let cut = d.join("cut");
+    std::fs::create_dir_all(&cut).unwrap();
+    let mut child = mpirun(3)
+        .args(&a)
+        .args(["--out", "out"])
+        .current_dir(&cut)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    wait_for_checkpoints(&mut child, &cut.join("out"), 4);
+    kill_rank_1(&mut child);
+    let r = ok(
+        mpirun(3)
+            .args(["resume", "out"])
+            .current_dir(&cut)
+            .output()
+            .unwrap(),
+        "resume under MPI",
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    let cached: usize = err
+        .split(" model run(s) cached")
+        .next()
+        .and_then(|h| h.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no cache count in {err}"));
+    assert!(cached >= 2, "only {cached} run(s) kept: {err}");
+    assert_same(&d.join("local/out"), &cut.join("out"));
     let _ = std::fs::remove_dir_all(&d);
 }
 
@@ -303,6 +334,50 @@ fn a_serving_rank_killed_midway_ends_the_job_and_resume_gives_the_same_bytes() {
         );
         std::thread::sleep(Duration::from_millis(5));
     }
+    kill_rank_1(&mut child);
+    let kept = finished(&out);
+    assert!(
+        (1..6).contains(&kept),
+        "{kept} values recorded: the kill was not midway"
+    );
+    assert!(
+        !out.join("sweep.json").exists(),
+        "a killed job wrote its outputs"
+    );
+    let r = ok(
+        bin().arg("resume").arg(&out).output().unwrap(),
+        "resume after the kill",
+    );
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains(&format!("{kept} of 6 value(s) finished")),
+        "resume did not start from the kept values: {err}"
+    );
+    assert_same(&whole.join("out"), &out);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// Waits until `dir/checkpoint.bin` has been replaced `n` times (rank 0 rewrites it as each
+/// (model, test) pair's replicas end), asserting the job still runs.
+fn wait_for_checkpoints(child: &mut std::process::Child, dir: &Path, n: usize) {
+    use std::os::unix::fs::MetadataExt;
+    let start = Instant::now();
+    let mut seen = Vec::new();
+    while seen.len() < n {
+        assert!(child.try_wait().unwrap().is_none(), "ended before the kill");
+        if let Ok(m) = std::fs::metadata(dir.join("checkpoint.bin")) {
+            if seen.last() != Some(&m.ino()) {
+                seen.push(m.ino());
+            }
+        }
+        assert!(start.elapsed() < Duration::from_secs(120), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
+/// Kills `child`'s (an `mpirun`'s) rank 1 with SIGKILL and waits for the job to end: it must,
+/// non-zero, within a minute.
+fn kill_rank_1(child: &mut std::process::Child) {
     let ranks = ranks_of(child.id());
     let (victim, _) = ranks
         .iter()
@@ -325,24 +400,4 @@ fn a_serving_rank_killed_midway_ends_the_job_and_resume_gives_the_same_bytes() {
         std::thread::sleep(Duration::from_millis(20));
     };
     assert!(!status.success(), "the job ended well with a rank killed");
-    let kept = finished(&out);
-    assert!(
-        (1..6).contains(&kept),
-        "{kept} values recorded: the kill was not midway"
-    );
-    assert!(
-        !out.join("sweep.json").exists(),
-        "a killed job wrote its outputs"
-    );
-    let r = ok(
-        bin().arg("resume").arg(&out).output().unwrap(),
-        "resume after the kill",
-    );
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(
-        err.contains(&format!("{kept} of 6 value(s) finished")),
-        "resume did not start from the kept values: {err}"
-    );
-    assert_same(&whole.join("out"), &out);
-    let _ = std::fs::remove_dir_all(&d);
 }
