@@ -193,11 +193,6 @@ pub trait Watch: Sync {
     }
 }
 
-/// A [`Watch`] that does nothing.
-pub struct Quiet;
-
-impl Watch for Quiet {}
-
 /// Runs `tasks` on `on` and gives their results in the tasks' order: in an MPI job on the
 /// other ranks, else on `pool` (one thread per run). The first error stops the batch.
 pub fn run_batch(

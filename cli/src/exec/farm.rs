@@ -157,6 +157,9 @@ pub(super) fn launched(args: &[OsString], f: impl FnOnce() -> u8) -> u8 {
         size - 1
     );
     let start = std::time::Instant::now();
+    // Dropped before `universe` (MPI_Finalize, which waits for every rank), also when `f`
+    // panics: the serving ranks are told to stop, so the job ends instead of hanging.
+    let _stop = Stop(&world);
     let code = f();
     let wall = start.elapsed().as_secs_f64().max(1e-9);
     let busy = BUSY.lock().expect("busy");
@@ -173,10 +176,18 @@ pub(super) fn launched(args: &[OsString], f: impl FnOnce() -> u8) -> u8 {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    for r in 1..size {
-        world.process_at_rank(r).send_with_tag(&[0u8][..], STOP);
-    }
     code
+}
+
+/// Tells every serving rank that the job is over, when dropped.
+struct Stop<'a>(&'a SimpleCommunicator);
+
+impl Drop for Stop<'_> {
+    fn drop(&mut self) {
+        for r in 1..self.0.size() {
+            self.0.process_at_rank(r).send_with_tag(&[0u8][..], STOP);
+        }
+    }
 }
 
 /// A serving rank: makes each run it is sent, on the specimens it was last sent, until rank 0
@@ -201,7 +212,19 @@ fn serve(world: &SimpleCommunicator) -> u8 {
                             None => Err(CliError::Other(
                                 "internal: a run sent before its specimens".into(),
                             )),
-                            Some((specs, annuli)) => task.run(Specimens { specs, annuli }, false),
+                            // A run that panics (a bug) is answered as an error: a rank that
+                            // unwound would wait in MPI_Finalize while rank 0 waits for it.
+                            Some((specs, annuli)) => {
+                                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                                    task.run(Specimens { specs, annuli }, false)
+                                }))
+                                .unwrap_or_else(|_| {
+                                    Err(CliError::Other(format!(
+                                        "internal: run {i} panicked on rank {}",
+                                        world.rank()
+                                    )))
+                                })
+                            }
                         };
                         (i, out.map_err(|e| (e.code(), e.to_string())))
                     }
