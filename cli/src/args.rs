@@ -184,15 +184,17 @@ impl SpecimenArgs {
         }
         let p = &self.packing;
         let cfg = p.pack_config(model, run)?;
-        eprintln!(
+        crate::progress::note(&format!(
             "no --specimen given: packing a {} x {} mm specimen (rmin {} mm, about {} disks, seed {})",
             p.width,
             p.height,
             p.rmin,
             cfg.disk_count(),
             run.seed
-        );
-        let spec = crate::genesis::pack(&cfg, |stage| eprintln!("  genesis: {stage}"))?;
+        ));
+        let spec = crate::genesis::pack(&cfg, |stage| {
+            crate::progress::note(&format!("  genesis: {stage}"))
+        })?;
         // What a run uses is what a file would give back, so packing inline or loading the
         // saved specimen.txt gives the same run.
         let spec = Specimen::parse(&spec.to_text(), "packed specimen")?;

@@ -295,7 +295,10 @@ pub fn begin(
         }
         Some((name, step)) => {
             clean_temporaries(dir)?;
-            eprintln!("resuming {name} in {} at step {step}", dir.display());
+            crate::progress::note(&format!(
+                "resuming {name} in {} at step {step}",
+                dir.display()
+            ));
             Ok(())
         }
     }

@@ -521,33 +521,22 @@ fn bad_input_is_refused_with_exit_2_before_any_folder_is_made() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// Every file under `dir` (recursively), by relative path, with its bytes.
+/// Every file under `dir` (recursively), by relative path, with its bytes; calibrate.json
+/// without its `"threads":` line.
 fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(p) = stack.pop() {
-        for e in std::fs::read_dir(&p).unwrap().flatten() {
-            let path = e.path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                let rel = path.strip_prefix(dir).unwrap().display().to_string();
-                let mut bytes = std::fs::read(&path).unwrap();
-                if rel == "calibrate.json" {
-                    // Its record of the flags holds the thread count it was given (for
-                    // `rerun`), the one line a thread count may change.
-                    let text = String::from_utf8(bytes).unwrap();
-                    let kept: Vec<&str> = text
-                        .lines()
-                        .filter(|l| !l.trim_start().starts_with("\"threads\":"))
-                        .collect();
-                    bytes = kept.join("\n").into_bytes();
-                }
-                v.push((rel, bytes));
-            }
+    let mut v = common::tree(dir);
+    for (rel, bytes) in &mut v {
+        if rel == "calibrate.json" {
+            // Its record of the flags holds the thread count it was given (for `rerun`), the
+            // one line a thread count may change.
+            let text = String::from_utf8(std::mem::take(bytes)).unwrap();
+            let kept: Vec<&str> = text
+                .lines()
+                .filter(|l| !l.trim_start().starts_with("\"threads\":"))
+                .collect();
+            *bytes = kept.join("\n").into_bytes();
         }
     }
-    v.sort();
     v
 }
 

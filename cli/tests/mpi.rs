@@ -14,7 +14,7 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 mod common;
-use common::{bin, ok};
+use common::{bin, ok, tree};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("mpi", name)
@@ -38,25 +38,6 @@ fn mpirun(np: usize) -> Command {
         .arg(np.to_string())
         .arg(env!("CARGO_BIN_EXE_dem-cli"));
     c
-}
-
-/// Every file under `dir` (recursively), by relative path, with its bytes.
-fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut v = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(p) = stack.pop() {
-        for e in std::fs::read_dir(&p).unwrap().flatten() {
-            let path = e.path();
-            if path.is_dir() {
-                stack.push(path);
-            } else {
-                let rel = path.strip_prefix(dir).unwrap().display().to_string();
-                v.push((rel, std::fs::read(&path).unwrap()));
-            }
-        }
-    }
-    v.sort();
-    v
 }
 
 fn assert_same(a: &Path, b: &Path) {

@@ -300,7 +300,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
     if cache.is_empty() {
         save(dir, job, &[])?;
     }
-    eprintln!(
+    crate::progress::note(&format!(
         "calibrating {} on {} test(s), {} at a time, budget {} evaluations",
         job.knobs
             .iter()
@@ -310,7 +310,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
         measured.len(),
         job.threads.min(measured.len().max(1)),
         job.budget
-    );
+    ));
     let state = RefCell::new(State {
         calls: Vec::new(),
         runs: 0,
@@ -405,13 +405,13 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
             .map(|e| e.error)
             .fold(f64::INFINITY, f64::min);
         let model = model_for(job, &u0, u).unwrap_or(job.start);
-        eprintln!(
+        crate::progress::note(&format!(
             "evaluation {}/{}: error {error:.5}, best {best:.5}{}; {}",
             st.calls.len(),
             job.budget,
             if fresh { "" } else { " (from the cache)" },
             knob_values(job, &model)
-        );
+        ));
         error
     };
     let n = job.knobs.len();

@@ -132,7 +132,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     // The files' sums as the run read them.
     let record = crate::output::record::record(a, &c.measured, &specs)?;
     let pool = crate::args::thread_pool(a.setup.run.threads)?;
-    eprintln!(
+    crate::progress::note(&format!(
         "running the model for {} test(s) on {} specimen(s), {} run(s) at a time",
         measured.len(),
         specs.len(),
@@ -140,7 +140,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
             .run
             .threads
             .min((measured.len() * specs.len()).max(1))
-    );
+    ));
     let annuli = if has_twhc {
         crate::compare::twhc::annuli(&a.setup.specimen, &model, &a.setup.run, specs.len())?
     } else {

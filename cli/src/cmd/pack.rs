@@ -31,8 +31,11 @@ pub fn run(a: &PackArgs) -> Result<()> {
     let cfg = a.packing.pack_config(&model, &a.run)?;
     let started = std::time::Instant::now();
     let pool = crate::args::thread_pool(a.run.threads)?;
-    let spec =
-        pool.install(|| crate::genesis::pack(&cfg, |stage| eprintln!("genesis: {stage}")))?;
+    let spec = pool.install(|| {
+        crate::genesis::pack(&cfg, |stage| {
+            crate::progress::note(&format!("genesis: {stage}"))
+        })
+    })?;
     atomic::write(&a.out, spec.to_text().as_bytes())?;
     println!(
         "packed {} disks in {:.1} s: porosity {:.4} (target {}), written to {}",

@@ -294,12 +294,12 @@ pub fn run(a: &SweepArgs) -> Result<()> {
             driver: Vec::new(),
         },
     )?;
-    eprintln!(
+    crate::progress::note(&format!(
         "sweeping {} over {} value(s), {} at a time",
         job.label,
         job.values.len(),
         job.threads.min(job.values.len())
-    );
+    ));
     let fresh = job.values.iter().map(|_| None).collect();
     execute(&dir, &job, &spec, fresh)
 }
@@ -318,12 +318,12 @@ pub fn resume(dir: &Path, c: Checkpoint) -> Result<()> {
         .iter()
         .filter(|p| matches!(p, Some(Progress::Finished(_))))
         .count();
-    eprintln!(
+    crate::progress::note(&format!(
         "resuming sweep of {} in {}: {done} of {} value(s) finished",
         job.label,
         dir.display(),
         job.values.len()
-    );
+    ));
     execute(dir, &job, &spec, prior)
 }
 
@@ -448,7 +448,7 @@ impl exec::Watch for Finishing<'_> {
         };
         let (job, k) = (self.job, self.ks[i]);
         checkpoint::write_part(self.dir, &part(k), &Progress::Finished(f.clone()))?;
-        eprintln!(
+        crate::progress::note(&format!(
             "  {}={}: {}",
             job.label,
             job.values[k],
@@ -456,7 +456,7 @@ impl exec::Watch for Finishing<'_> {
                 None => format!("peak q {:.3} MPa", summarise(&f.curve).peak_q / 1e6),
                 Some(_) => "unstable (the curve ends there)".to_string(),
             }
-        );
+        ));
         Ok(())
     }
 }

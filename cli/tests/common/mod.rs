@@ -126,3 +126,22 @@ pub fn own_campaign(
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// Every file under `dir` (recursively), by relative path, with its bytes, sorted by path.
+pub fn tree(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut v = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(p) = stack.pop() {
+        for e in std::fs::read_dir(&p).unwrap().flatten() {
+            let path = e.path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let rel = path.strip_prefix(dir).unwrap().display().to_string();
+                v.push((rel, std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    v.sort();
+    v
+}
