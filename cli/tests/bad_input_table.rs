@@ -771,4 +771,14 @@ fn t05_flags_of_the_other_geometry() {
         &["--hold", "annulus"],
     );
     rejects(&["twhc", "--geometry", "disk"], &["disk"]);
+    // Flags the chosen geometry would ignore are refused too.
+    rejects(&["twhc", "--width", "80"], &["--width", "--geometry plate"]);
+    rejects(
+        &["twhc", "--geometry", "plate", "--outer", "70"],
+        &["--outer", "annulus only"],
+    );
+    rejects(
+        &["twhc", "--geometry", "plate", "--pressure-rate", "5"],
+        &["--pressure-rate", "annulus only"],
+    );
 }

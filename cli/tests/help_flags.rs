@@ -456,11 +456,10 @@ fn every_twhc_flag_is_accepted_and_changes_the_output() {
     let dir = scratch("help-flags", "twhc");
     // The annulus the base runs on, packed once (100 mm across a 24 mm hole: four disk
     // diameters across the hole at Rmin 2 mm), another seed's, and a block for the plate.
+    // An annulus file has its own diameters (twhc refuses --outer and --borehole beside one),
+    // so they are flags of the packing runs only.
+    let shape = ["--outer", "100", "--borehole", "24"];
     let ramp = [
-        "--outer",
-        "100",
-        "--borehole",
-        "24",
         "--pressure-rate",
         "200",
         "--pressure-max",
@@ -475,6 +474,7 @@ fn every_twhc_flag_is_accepted_and_changes_the_output() {
         common::ok(
             bin()
                 .args(["-q", "twhc", "--rmin", "2.0", "--seed", seed])
+                .args(shape)
                 .args(ramp)
                 .arg("--out")
                 .arg(&out)
@@ -491,17 +491,26 @@ fn every_twhc_flag_is_accepted_and_changes_the_output() {
     for p in ramp.chunks(2) {
         base.push((p[0].to_string(), Some(p[1].to_string())));
     }
-    let packed: &[(&str, Option<&str>)] = &[("---specimen", None), ("--rmin", Some("2.0"))];
+    let packed: &[(&str, Option<&str>)] = &[
+        ("---specimen", None),
+        ("--rmin", Some("2.0")),
+        ("--outer", Some("100")),
+        ("--borehole", Some("24")),
+    ];
+    // The plate takes none of the annulus's pressure flags (refused, not ignored).
     let plate: &[(&str, Option<&str>)] = &[
         ("--geometry", Some("plate")),
         ("--specimen", Some(block)),
         ("--strain-rate", Some("1.0")),
         ("--max-strain", Some("0.003")),
+        ("--borehole", Some("24")),
+        ("---pressure-rate", None),
+        ("---pressure-max", None),
     ];
     let packed_plate: Vec<(&str, Option<&str>)> = plate[..1]
         .iter()
         .chain(&plate[2..])
-        .chain(packed)
+        .chain(&packed[..2])
         .copied()
         .collect();
     let hold: &[(&str, Option<&str>)] = &[("--hold-time", Some("0.01"))];

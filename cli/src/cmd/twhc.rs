@@ -37,6 +37,15 @@ pub enum Geometry {
     Plate,
 }
 
+/// `--outer`'s default, mm: the paper's TWHC specimen.
+const DEFAULT_OUTER: f64 = 63.5;
+/// `--borehole`'s default, mm.
+const DEFAULT_BOREHOLE: f64 = 15.0;
+/// `--pressure-max`'s default, MPa.
+const DEFAULT_PRESSURE_MAX: f64 = 50.0;
+/// The packing block's default size, mm (PackingArgs' `--width` and `--height`).
+const DEFAULT_BLOCK: (f64, f64) = (63.5, 127.0);
+
 /// Flags of `dem-cli twhc`.
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
@@ -45,17 +54,17 @@ pub struct TwhcArgs {
     #[arg(long, value_enum, default_value = "annulus")]
     pub geometry: Geometry,
     /// Outer diameter of the annulus, mm.
-    #[arg(long, value_name = "MM", default_value_t = 63.5)]
+    #[arg(long, value_name = "MM", default_value_t = DEFAULT_OUTER)]
     pub outer: f64,
     /// Borehole diameter, mm.
-    #[arg(long, value_name = "MM", default_value_t = 15.0)]
+    #[arg(long, value_name = "MM", default_value_t = DEFAULT_BOREHOLE)]
     pub borehole: f64,
     /// Rate of the external pressure, MPa/s (annulus).
     #[arg(long, value_name = "MPA/S", default_value_t = DEFAULT_PRESSURE_RATE)]
     pub pressure_rate: f64,
     /// Largest external pressure, MPa (annulus): the ramp stops here if the hole has not
     /// failed before.
-    #[arg(long, value_name = "MPA", default_value_t = 50.0)]
+    #[arg(long, value_name = "MPA", default_value_t = DEFAULT_PRESSURE_MAX)]
     pub pressure_max: f64,
     /// Ramp to this pressure, MPa, and hold it for --hold-time (annulus).
     #[arg(long, value_name = "MPA")]
@@ -233,6 +242,20 @@ fn validate(a: &TwhcArgs) -> Result<()> {
                     )));
                 }
             }
+            // The annulus is cut from a block packed --outer wide, so a block size given is
+            // not used: refused, not ignored (flags are not defaults only when they differ).
+            let p = &a.setup.specimen.packing;
+            for (flag, v, default) in [
+                ("--width", p.width, DEFAULT_BLOCK.0),
+                ("--height", p.height, DEFAULT_BLOCK.1),
+            ] {
+                if v != default {
+                    return Err(CliError::Input(format!(
+                        "{flag} applies to --geometry plate only: the annulus is cut from a block packed --outer = {} mm wide and high",
+                        a.outer
+                    )));
+                }
+            }
         }
         Geometry::Plate => {
             let side = a
@@ -248,10 +271,17 @@ fn validate(a: &TwhcArgs) -> Result<()> {
                     &format!("below the plate's smaller side (--width, --height) = {side} mm"),
                 ));
             }
-            if a.hold.is_some() {
-                return Err(CliError::Input(
-                    "--hold applies to the annulus only: the plate is loaded by its platens (--strain-rate)".into(),
-                ));
+            for (flag, given) in [
+                ("--hold", a.hold.is_some()),
+                ("--outer", a.outer != DEFAULT_OUTER),
+                ("--pressure-rate", a.pressure_rate != DEFAULT_PRESSURE_RATE),
+                ("--pressure-max", a.pressure_max != DEFAULT_PRESSURE_MAX),
+            ] {
+                if given {
+                    return Err(CliError::Input(format!(
+                        "{flag} applies to the annulus only: the plate is loaded by its platens (--strain-rate) and is --width x --height"
+                    )));
+                }
             }
             let c = a.confining.unwrap_or(DEFAULT_PLATE_CONFINING);
             if !(c.is_finite() && (0.0..=1000.0).contains(&c)) {
@@ -284,7 +314,21 @@ fn specimen(a: &TwhcArgs, model: &Model) -> Result<(Specimen, bool)> {
     }
     let (block, packed) = block_args.obtain(model, &a.setup.run)?;
     let spec = match (a.geometry, block.shape) {
-        (Geometry::Annulus, Shape::Annulus { .. }) => block,
+        (Geometry::Annulus, Shape::Annulus { .. }) => {
+            // An annulus file has its own diameters (outer_mm, inner_mm): flags that would
+            // set others are refused, not ignored.
+            for (flag, given) in [
+                ("--outer", a.outer != DEFAULT_OUTER),
+                ("--borehole", a.borehole != DEFAULT_BOREHOLE),
+            ] {
+                if given {
+                    return Err(CliError::Input(format!(
+                        "{flag} does not apply to an annulus --specimen file: its diameters are the file's own (outer_mm, inner_mm)"
+                    )));
+                }
+            }
+            block
+        }
         (Geometry::Annulus, Shape::Rectangle { .. }) => {
             twhc::annulus_from_block(&block, a.outer, a.borehole)?
         }
