@@ -7,10 +7,11 @@
 //! Every run is bit-identical whichever thread or rank makes it, and the results are combined
 //! in the batch's order, so the outputs do not depend on where the runs were made.
 
+pub mod campaign;
 #[cfg(feature = "mpi")]
 mod farm;
+pub mod sweep_value;
 
-use crate::cmd::sweep;
 use crate::compare::campaign::TwhcTest;
 use crate::compare::{run_test_controlled, twhc, RunSettings};
 use crate::error::{CliError, Result};
@@ -51,7 +52,7 @@ pub enum Task {
         settings: RunSettings,
     },
     /// One value of a sweep, on the sweep's one specimen.
-    Sweep(sweep::ValueTask),
+    Sweep(sweep_value::ValueTask),
 }
 
 /// What a run gave.
@@ -62,7 +63,7 @@ pub enum Output {
     /// A TWHC test's curve.
     Twhc(Vec<TwhcPoint>),
     /// A sweep value's outcome.
-    Sweep(sweep::Outcome),
+    Sweep(sweep_value::Outcome),
 }
 
 /// A compression run's [`TriaxialResult`] as it travels between ranks (the campaigns' runs
@@ -167,7 +168,7 @@ impl Task {
             }
             Task::Sweep(v) => {
                 let spec = on.specs.first().ok_or_else(|| no_replica(0))?;
-                sweep::run_value(v, spec, leader).map(Output::Sweep)
+                sweep_value::run_value(v, spec, leader).map(Output::Sweep)
             }
         }
     }

@@ -2,8 +2,9 @@
 
 use crate::args::{output_dir, ModelRunArgs, OutputArgs, ReplicaArgs, RunArgs};
 use crate::compare::campaign::Measured;
-use crate::compare::{build_report, campaign, report, run_campaign, RunSettings};
+use crate::compare::{build_report, campaign, report, RunSettings};
 use crate::error::{CliError, Result};
+use crate::exec::campaign::run_campaign;
 use crate::lab::triaxial::{DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
 use crate::lab::Precision;
 use serde::{Deserialize, Serialize};

@@ -11,18 +11,18 @@
 //! the others; the sweep then exits with code 3.
 
 use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
-use crate::checkpoint::{self, Checkpoint, Stint};
+use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::check_rates;
 use crate::error::{CliError, Result};
+use crate::exec::sweep_value::{part, Finished, Outcome, Progress, ValueTask};
 use crate::exec::{self, Task};
 use crate::lab::triaxial::{
-    summarise, Controls, CurvePoint, DriverState, Test, TriaxialConfig, DEFAULT_MAX_STRAIN,
+    summarise, Controls, CurvePoint, Test, TriaxialConfig, DEFAULT_MAX_STRAIN,
 };
 use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::{atomic, create_dir, csv, plot};
 use crate::specimen::Specimen;
-use dem_core::Real;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -165,56 +165,6 @@ struct Job {
     checkpoint_every: u64,
     /// sweep.json's record of the run (crate::output::record), made at the start.
     record: String,
-}
-
-/// A value's test once it has ended: what the outputs are made of.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Finished {
-    curve: Vec<CurvePoint>,
-    stop_reason: String,
-    /// The instability's message, when the value went unstable.
-    unstable: Option<String>,
-}
-
-/// A value's part of the checkpoint.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-enum Progress {
-    /// Its test, running: the world and the driver, as a triaxial run checkpoints them.
-    Running(Checkpoint),
-    /// Its test has ended.
-    Finished(Finished),
-}
-
-/// Where a value's test stands after this invocation.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub enum Outcome {
-    /// Ended (to a stop rule, or unstable).
-    Done(Finished),
-    /// Stopped by Ctrl-C (its part checkpointed); the curve so far.
-    Interrupted(Finished),
-    /// Not begun before Ctrl-C.
-    NotStarted,
-}
-
-/// One value's test, as the run executor makes it: from its start or from its checkpointed
-/// state, to its end.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct ValueTask {
-    k: usize,
-    model: Model,
-    cfg: TriaxialConfig,
-    controls: Controls,
-    precision: Precision,
-    checkpoint_every: u64,
-    /// The sweep's folder, where the leader checkpoints the running test.
-    dir: std::path::PathBuf,
-    /// The test's state checkpointed by an earlier invocation.
-    prior: Option<Checkpoint>,
-}
-
-/// The checkpoint part of value `k`.
-fn part(k: usize) -> String {
-    format!("checkpoint-value-{k}.bin")
 }
 
 /// Runs the sweep.
@@ -459,68 +409,6 @@ impl exec::Watch for Finishing<'_> {
         ));
         Ok(())
     }
-}
-
-/// Runs (or resumes) value `v`'s test on `spec` to its end or to Ctrl-C; the `leader` (the
-/// process that writes the outputs) checkpoints it as it goes, another rank does not.
-pub(crate) fn run_value(v: &ValueTask, spec: &Specimen, leader: bool) -> Result<Outcome> {
-    match v.precision {
-        Precision::F32 => value::<f32>(v, spec, leader),
-        Precision::F64 => value::<f64>(v, spec, leader),
-    }
-}
-
-fn value<R: Real>(v: &ValueTask, spec: &Specimen, leader: bool) -> Result<Outcome> {
-    let (dir, k) = (v.dir.as_path(), v.k);
-    let mut t = match &v.prior {
-        Some(c) => {
-            let st: DriverState = checkpoint::decode(&c.driver, "driver state")?;
-            Test::<R>::resume(spec, &v.model, &v.cfg, v.controls, &c.world, st)?
-        }
-        None => {
-            if crate::interrupt::requested() {
-                return Ok(Outcome::NotStarted);
-            }
-            let t = Test::<R>::new(spec, &v.model, &v.cfg, v.controls)?;
-            if leader {
-                save(dir, k, &t)?;
-            }
-            t
-        }
-    };
-    let every = if leader { v.checkpoint_every } else { 0 };
-    let stint = checkpoint::advance(&mut t, every, &mut |_| {}, |t| {
-        if leader {
-            save(dir, k, t)
-        } else {
-            Ok(())
-        }
-    })?;
-    let r = t.result();
-    let mut f = Finished {
-        curve: r.curve,
-        stop_reason: r.stop_reason.to_string(),
-        unstable: None,
-    };
-    match stint {
-        Stint::Interrupted => return Ok(Outcome::Interrupted(f)),
-        Stint::Finished => {}
-        Stint::Failed(CliError::Unstable(m)) => f.unstable = Some(m),
-        Stint::Failed(e) => return Err(e),
-    }
-    Ok(Outcome::Done(f))
-}
-
-/// Writes value `k`'s running test into its checkpoint part.
-fn save<R: Real>(dir: &Path, k: usize, t: &Test<R>) -> Result<()> {
-    let c = Checkpoint {
-        command: "sweep-value".into(),
-        step: t.steps(),
-        config: checkpoint::encode(&k)?,
-        world: checkpoint::world_bytes(t.world())?,
-        driver: checkpoint::encode(t.state())?,
-    };
-    checkpoint::write_part(dir, &part(k), &Progress::Running(c))
 }
 
 fn row(value: f64, f: &Finished) -> SweepRow {

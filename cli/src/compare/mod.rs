@@ -20,7 +20,6 @@ pub mod report;
 pub mod twhc;
 
 use crate::error::{CliError, Result};
-use crate::exec::{self, Task};
 use crate::lab::triaxial::{self, summarise, CurvePoint, TriaxialConfig, TriaxialResult};
 use crate::lab::Precision;
 use crate::model::Model;
@@ -419,133 +418,7 @@ pub fn needs_post_peak(measured: &[Measured]) -> Option<String> {
     })
 }
 
-/// Runs the model through every measured test on every replica specimen, as one batch of the
-/// run executor ([`exec::run_batch`]: on `pool`, or on the ranks of an MPI job; each run on
-/// one thread, so the results do not depend on where it ran), and gives each test the mean
-/// curve over the replicas (replica `k` runs with the seed plus `k`, as diagnose's runs do;
-/// one specimen gives its run unchanged). `max_strain` bounds the runs behind scalar
-/// properties, curves go as far as [`model_max_strain`]; `stop_at_peak` ends every
-/// compression run once its peak is confirmed (see [`triaxial::Controls::stop_at_peak`]; for
-/// campaigns that [`needs_post_peak`] finds nothing in). TWHC tests run on `annuli`
-/// ([`twhc::annuli`]; empty when the campaign has none). A mean result keeps the first
-/// replica's bookkeeping (particles, bonds, steps, stop reason). `done` is called as each run
-/// ends, for a progress display.
-#[allow(clippy::too_many_arguments)]
-pub fn run_campaign(
-    measured: &[Measured],
-    specs: &[Specimen],
-    annuli: &[Specimen],
-    model: &Model,
-    settings: &RunSettings,
-    max_strain: f64,
-    stop_at_peak: bool,
-    pool: &rayon::ThreadPool,
-    done: &(dyn Fn() + Sync),
-) -> Result<Vec<Outcome>> {
-    for m in measured {
-        if let (Measured::Twhc(t), Some(a)) = (m, annuli.first()) {
-            check_twhc(t, a.rmin, a.rratio)?;
-        }
-    }
-    if annuli.is_empty() && measured.iter().any(|m| matches!(m, Measured::Twhc(_))) {
-        return Err(CliError::Other(
-            "internal: TWHC tests without annuli".into(),
-        ));
-    }
-    // The runs each test needs: none for a table of bulk density alone.
-    let plan: Vec<Option<(f64, f64, bool, RunSettings)>> = measured
-        .iter()
-        .map(|m| match m {
-            Measured::Curve(t) => Some((
-                t.confining,
-                model_max_strain(t),
-                false,
-                settings_for(t, settings),
-            )),
-            Measured::Scalar(t) => t
-                .properties
-                .iter()
-                .any(|p| p.0 != Property::BulkDensity)
-                .then_some((t.confining, max_strain, true, *settings)),
-            Measured::Twhc(_) => None,
-        })
-        .collect();
-    // The compression runs, test by test, then the TWHC runs.
-    let mut tasks: Vec<Task> = Vec::new();
-    for p in plan.iter().flatten() {
-        let &(confining, strain, post_peak_stop, mine) = p;
-        tasks.extend((0..specs.len()).map(|k| Task::Compression {
-            replica: k,
-            model: *model,
-            settings: mine.replica(k),
-            confining,
-            max_strain: strain,
-            controls: triaxial::Controls {
-                post_peak_stop,
-                stop_at_peak,
-                ..Default::default()
-            },
-        }));
-    }
-    for m in measured {
-        if let Measured::Twhc(t) = m {
-            tasks.extend((0..annuli.len()).map(|k| Task::Twhc {
-                replica: k,
-                test: t.clone(),
-                model: *model,
-                settings: settings.replica(k),
-            }));
-        }
-    }
-    struct Counted<'a>(&'a (dyn Fn() + Sync));
-    impl exec::Watch for Counted<'_> {
-        fn after(&self, _: usize, _: &exec::Output) -> Result<()> {
-            (self.0)();
-            Ok(())
-        }
-    }
-    let on = exec::Specimens { specs, annuli };
-    let mut results = Vec::new();
-    let mut hole_runs = Vec::new();
-    for out in exec::run_batch(pool, on, &tasks, &Counted(done))? {
-        match out {
-            exec::Output::Compression(c) => results.push(c.result()?),
-            exec::Output::Twhc(c) => hole_runs.push(c),
-            exec::Output::Sweep(_) => {
-                return Err(CliError::Other(
-                    "internal: a sweep's run in a campaign".into(),
-                ))
-            }
-        }
-    }
-    let mut results = results.into_iter();
-    let mut hole_runs = hole_runs.into_iter();
-    let mut outcomes = Vec::new();
-    for (m, p) in measured.iter().zip(&plan) {
-        let mean = match p {
-            Some(_) => {
-                let mine: Vec<TriaxialResult> = results.by_ref().take(specs.len()).collect();
-                let curves: Vec<Vec<CurvePoint>> = mine.iter().map(|r| r.curve.clone()).collect();
-                let mut first = mine.into_iter().next().expect("one replica or more");
-                first.curve = mean_curve(&curves);
-                Some(first)
-            }
-            None => None,
-        };
-        outcomes.push(match m {
-            Measured::Curve(_) => Outcome::Curve(mean.expect("a curve test is run")),
-            Measured::Twhc(_) => {
-                let mine: Vec<_> = hole_runs.by_ref().take(annuli.len()).collect();
-                let (p, c) = twhc::mean_curve(&mine);
-                Outcome::Twhc(p, c)
-            }
-            _ => Outcome::Scalar(mean),
-        });
-    }
-    Ok(outcomes)
-}
-
-/// How many model runs [`run_campaign`] makes for `measured` on `replicas` specimens.
+/// How many model runs [`crate::exec::campaign::run_campaign`] makes for `measured` on `replicas` specimens.
 pub fn campaign_runs(measured: &[Measured], replicas: usize) -> usize {
     measured
         .iter()
