@@ -281,8 +281,8 @@ pub struct OutputArgs {
 
 /// The flags of every command that runs lab tests on a model (triaxial, uniaxial, twhc,
 /// compare, calibrate, diagnose, sweep): the material (or the model a fit starts from),
-/// threads and seed, the kernel's precision and the specimen. One group, flattened once by
-/// each command; recorded flat in a run's `settings`.
+/// threads and seed, the kernel's precision, the specimen, and where the results go. One
+/// group, flattened once by each command; recorded flat in a run's `settings`.
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 pub struct ModelRunArgs {
     /// The material, or the model a fit starts from.
@@ -301,6 +301,24 @@ pub struct ModelRunArgs {
     #[command(flatten)]
     #[serde(flatten)]
     pub specimen: SpecimenArgs,
+    /// Output folder and --json.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub output: OutputArgs,
+}
+
+/// The flags of a command that runs its own checkpointed lab test (triaxial, uniaxial, twhc,
+/// sweep): the model, its run and where it writes, and how the run protects itself.
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
+pub struct JobArgs {
+    /// The material, threads and seed, precision, the specimen, the output.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub setup: ModelRunArgs,
+    /// Checkpoints and the time step's safety factor.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub control: ControlArgs,
 }
 
 /// How many specimens each model run is averaged over.

@@ -340,6 +340,15 @@ pub fn finish(dir: &Path, outcome: &Result<()>) -> Result<()> {
     }
 }
 
+/// Ends a checkpointed command: writes its JSON record `v` to `dir/file` (atomically) and then
+/// removes the checkpoint, in that order, so a kill between the two leaves a resumable
+/// folder, never one without its result. Returns the JSON text.
+pub fn write_result<T: serde::Serialize>(dir: &Path, file: &str, v: &T) -> Result<String> {
+    let json = crate::output::atomic::write_json(&dir.join(file), v)?;
+    remove(dir)?;
+    Ok(json)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

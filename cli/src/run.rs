@@ -97,6 +97,25 @@ pub struct RunSetup {
 }
 
 impl RunSetup {
+    /// The record of a run of this setup on `spec` with `threads` and `seed` (summary.json's
+    /// `run` block).
+    pub fn record(
+        &self,
+        facts: crate::output::summary::RunFacts,
+        spec: &Specimen,
+        threads: usize,
+        seed: u64,
+    ) -> crate::output::summary::RunRecord {
+        crate::output::summary::RunRecord::new(
+            facts,
+            spec,
+            &self.model,
+            self.precision,
+            threads,
+            seed,
+        )
+    }
+
     /// A run's setup at its start, from the flag groups every lab command has: no time spent
     /// yet.
     pub fn start(

@@ -8,12 +8,11 @@
 //! and carries on, so a resumed calibration writes the same bytes as one never stopped.
 
 use crate::args::{
-    output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas, ModelRunArgs,
-    OutputArgs,
+    output_dir, parse_replicas, saved_specimen_flags, specimen_file, write_replicas,
 };
 use crate::calibrate::{self, Knob, Target};
 use crate::checkpoint::{self, Checkpoint};
-use crate::cmd::compare::{CampaignArgs, ScalarRunArgs};
+use crate::cmd::compare::CompareArgs;
 use crate::compare::campaign::{self, Measured, Property};
 use crate::compare::{build_report, report, Outcome, RunSettings};
 use crate::error::{CliError, Result};
@@ -40,18 +39,10 @@ const X_TOLERANCE: f64 = 1e-3;
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct CalibrateArgs {
-    /// The campaign and the model runs.
+    /// compare's flags: the campaign, the model runs, the output.
     #[command(flatten)]
     #[serde(flatten)]
-    pub campaign: CampaignArgs,
-    /// Output folder and --json.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub output: OutputArgs,
-    /// How far the scalar tests' runs go.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub scalar: ScalarRunArgs,
+    pub compare: CompareArgs,
     /// The parameters to fit, comma-separated (default emod,kratio,pb_ten,pb_coh,fric; emod
     /// moves pb_emod and kratio moves pb_kratio with it). Effects may be named too; every
     /// `--effect NAME[=START]` given here is fitted as well, from START (default 0).
@@ -60,10 +51,6 @@ pub struct CalibrateArgs {
     /// Most evaluations (each one runs every test of the campaign).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// The material, threads and seed, precision, the specimen.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub setup: ModelRunArgs,
     /// End every compression run once its peak is confirmed (the curve 0.1 % of axial strain
     /// below it), about 40 % fewer steps, for campaigns of pre-peak curves and of properties up
     /// to the peak; refused when a measured curve goes past its peak or a residual stress is
@@ -129,12 +116,12 @@ fn same_point(a: &[f64], b: &[f64]) -> bool {
 
 /// Runs the calibration.
 pub fn run(a: &CalibrateArgs) -> Result<()> {
-    let c = &a.campaign;
-    c.validate(a.scalar.max_strain)?;
-    a.setup.run.validate()?;
+    let c = &a.compare.campaign;
+    c.validate(a.compare.max_strain)?;
+    c.setup.run.validate()?;
     // `--effect NAME[=START]` asks for the effect to be fitted, from START (from 0, off, when
     // no value is given): it joins the `--fit` list, and START goes into the starting model.
-    let (mut model_args, mut fit) = (a.setup.model.clone(), a.fit.clone());
+    let (mut model_args, mut fit) = (c.setup.model.clone(), a.fit.clone());
     if fit.is_empty() {
         fit = calibrate::DEFAULT_FIT
             .iter()
@@ -142,7 +129,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             .collect();
     }
     model_args.effects.clear();
-    for e in &a.setup.model.effects {
+    for e in &c.setup.model.effects {
         let name = e.split_once('=').map_or(e.as_str(), |(n, _)| n).trim();
         if e.contains('=') {
             model_args.effects.push(e.clone());
@@ -176,12 +163,12 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         budget: a.budget,
         strain_rate: c.rate(),
         output_every: c.output_every,
-        max_strain: a.scalar.max_strain,
-        precision: a.setup.kernel.precision,
-        seed: a.setup.run.seed,
-        threads: a.setup.run.threads,
+        max_strain: a.compare.max_strain,
+        precision: c.setup.kernel.precision,
+        seed: c.setup.run.seed,
+        threads: c.setup.run.threads,
         specimens: Vec::new(),
-        json: a.output.json,
+        json: c.setup.output.json,
         stop_at_peak: a.stop_at_peak,
         record: String::new(),
     };
@@ -199,14 +186,14 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
             ));
         }
     }
-    crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
-    let dir = output_dir(a.output.out.as_ref(), "calibrate")?;
+    crate::compare::twhc::check_flags(&measured, &c.setup.specimen)?;
+    let dir = output_dir(c.setup.output.out.as_ref(), "calibrate")?;
     checkpoint::require_empty(&dir, "calibration")?;
-    let specs = a
+    let specs = c
         .setup
         .specimen
-        .replicas(&start, &a.setup.run, a.campaign.replicas.count)?;
-    crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
+        .replicas(&start, &c.setup.run, c.replicas.count)?;
+    crate::compare::twhc::check_specimens(&measured, &specs, &c.setup.specimen.specimen)?;
     job.specimens = specs.iter().map(|s| s.to_text()).collect();
     job.record = crate::output::record::record(a, &c.measured, &specs)?;
     create_dir(&dir)?;
@@ -438,8 +425,8 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Evaluation>) -> Result<()> {
     if let Some(e) = st.failure.take() {
         if matches!(e, CliError::Interrupted(_)) {
             write_journal(dir, job, &u0, &st.calls)?;
-            write_json(
-                dir,
+            atomic::write_json(
+                &dir.join("calibrate.json"),
                 &serde_json::json!({
                     "complete": false,
                     "status": e.to_string(),
@@ -468,12 +455,6 @@ fn write_journal(dir: &Path, job: &Job, u0: &[f64], calls: &[Evaluation]) -> Res
         );
     }
     atomic::write(&dir.join("evaluations.csv"), t.into_string().as_bytes())
-}
-
-fn write_json(dir: &Path, v: &serde_json::Value) -> Result<String> {
-    let json = serde_json::to_string_pretty(v).map_err(|e| CliError::Other(e.to_string()))?;
-    atomic::write(&dir.join("calibrate.json"), format!("{json}\n").as_bytes())?;
-    Ok(json)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -626,8 +607,8 @@ fn finish(
     if !notes.is_empty() {
         v["notes"] = serde_json::json!(notes);
     }
-    let json = write_json(dir, &crate::output::record::add(v, &job.record))?;
-    checkpoint::remove(dir)?;
+    let v = crate::output::record::add(v, &job.record);
+    let json = checkpoint::write_result(dir, "calibrate.json", &v)?;
     if job.json {
         println!("{json}");
     } else {

@@ -1,6 +1,6 @@
 //! `dem-cli compare`: runs the model through every measured test and reports where it fails.
 
-use crate::args::{output_dir, ModelRunArgs, OutputArgs, ReplicaArgs, RunArgs};
+use crate::args::{output_dir, ModelRunArgs, ReplicaArgs, RunArgs};
 use crate::compare::campaign::Measured;
 use crate::compare::{build_report, campaign, report, RunSettings};
 use crate::error::{CliError, Result};
@@ -33,16 +33,10 @@ pub struct CampaignArgs {
     #[command(flatten)]
     #[serde(flatten)]
     pub replicas: ReplicaArgs,
-}
-
-/// How far the runs behind a scalar table's properties go: compare's and calibrate's flag
-/// (diagnose reads curves only, which the runs follow as far as the measurement).
-#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
-pub struct ScalarRunArgs {
-    /// Largest axial strain of the runs behind scalar properties (curves go as far as the
-    /// measurement).
-    #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
-    pub max_strain: f64,
+    /// The material, threads and seed, precision, the specimen, the output.
+    #[command(flatten)]
+    #[serde(flatten)]
+    pub setup: ModelRunArgs,
 }
 
 impl CampaignArgs {
@@ -68,26 +62,18 @@ impl CampaignArgs {
     }
 }
 
-/// Flags of `dem-cli compare`.
+/// Flags of `dem-cli compare` (and of `calibrate`, which adds the fit's).
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct CompareArgs {
-    /// The campaign and the model runs.
+    /// The campaign, the model runs and the output.
     #[command(flatten)]
     #[serde(flatten)]
     pub campaign: CampaignArgs,
-    /// Output folder and --json.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub output: OutputArgs,
-    /// How far the scalar tests' runs go.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub scalar: ScalarRunArgs,
-    /// The material, threads and seed, precision, the specimen.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub setup: ModelRunArgs,
+    /// Largest axial strain of the runs behind a scalar table's properties (curves go as far
+    /// as the measurement; diagnose, which reads curves only, has no such flag).
+    #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
+    pub max_strain: f64,
 }
 
 /// Checks the run flags shared by `compare` and `sweep`.
@@ -115,35 +101,35 @@ pub fn check_rates(strain_rate: f64, output_every: f64, max_strain: f64) -> Resu
 /// Runs the comparison.
 pub fn run(a: &CompareArgs) -> Result<()> {
     let c = &a.campaign;
-    let max_strain = a.scalar.max_strain;
+    let max_strain = a.max_strain;
     c.validate(max_strain)?;
-    a.setup.run.validate()?;
-    let model = a.setup.model.resolve()?;
+    c.setup.run.validate()?;
+    let model = c.setup.model.resolve()?;
     // Every file is read and checked before anything runs or any folder is made.
     let measured = campaign::read_all(&c.measured, &c.tests)?;
     let has_twhc = measured.iter().any(|m| matches!(m, Measured::Twhc(_)));
-    crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
-    let dir = output_dir(a.output.out.as_ref(), "compare")?;
-    let specs = a
+    crate::compare::twhc::check_flags(&measured, &c.setup.specimen)?;
+    let dir = output_dir(c.setup.output.out.as_ref(), "compare")?;
+    let specs = c
         .setup
         .specimen
-        .replicas(&model, &a.setup.run, a.campaign.replicas.count)?;
-    crate::compare::twhc::check_specimens(&measured, &specs, &a.setup.specimen.specimen)?;
-    let settings = c.settings(&a.setup.run, a.setup.kernel.precision);
+        .replicas(&model, &c.setup.run, c.replicas.count)?;
+    crate::compare::twhc::check_specimens(&measured, &specs, &c.setup.specimen.specimen)?;
+    let settings = c.settings(&c.setup.run, c.setup.kernel.precision);
     // The files' sums as the run read them.
     let record = crate::output::record::record(a, &c.measured, &specs)?;
-    let pool = crate::args::thread_pool(a.setup.run.threads)?;
+    let pool = crate::args::thread_pool(c.setup.run.threads)?;
     crate::progress::note(&format!(
         "running the model for {} test(s) on {} specimen(s), {} run(s) at a time",
         measured.len(),
         specs.len(),
-        a.setup
+        c.setup
             .run
             .threads
             .min((measured.len() * specs.len()).max(1))
     ));
     let annuli = if has_twhc {
-        crate::compare::twhc::annuli(&a.setup.specimen, &model, &a.setup.run, specs.len())?
+        crate::compare::twhc::annuli(&c.setup.specimen, &model, &c.setup.run, specs.len())?
     } else {
         Vec::new()
     };
@@ -168,16 +154,16 @@ pub fn run(a: &CompareArgs) -> Result<()> {
         "strain_rate_per_s": c.rate(),
         "output_every": c.output_every,
         "max_strain_scalar_runs": max_strain,
-        "precision": a.setup.kernel.precision.name(),
-        "threads": a.setup.run.threads,
-        "seed": a.setup.run.seed,
+        "precision": c.setup.kernel.precision.name(),
+        "threads": c.setup.run.threads,
+        "seed": c.setup.run.seed,
         "particles": specs[0].disks.len(),
         "porosity": crate::compare::mean_porosity(&specs),
         "replicas": specs.len(),
-        "specimen": if a.setup.specimen.specimen.is_empty() {
+        "specimen": if c.setup.specimen.specimen.is_empty() {
             "packed by this run".to_string()
         } else {
-            a.setup.specimen.specimen.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+            c.setup.specimen.specimen.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
         },
         "measured": c.measured.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         "twhc": has_twhc.then(|| serde_json::json!({
@@ -191,7 +177,7 @@ pub fn run(a: &CompareArgs) -> Result<()> {
     let (mut rep, plots) = build_report(&measured, &outcomes, &model, &specs, settings_json, true)?;
     rep.record = crate::output::record::keys(&record);
     let json = report::write_folder(&dir, &rep, &plots, &measured)?;
-    if a.output.json {
+    if c.setup.output.json {
         println!("{json}");
     } else {
         print!("{}", report::table(&rep));

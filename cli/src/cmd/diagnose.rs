@@ -5,10 +5,7 @@
 //! compare reports, the summary on stdout). The algorithm lives in `crate::diagnose`
 //! (docs/diagnosis.md).
 
-use crate::args::{
-    output_dir, parse_replicas, specimen_file, write_replicas, ModelRunArgs, OutputArgs,
-    MAX_REPLICAS,
-};
+use crate::args::{output_dir, parse_replicas, specimen_file, write_replicas, MAX_REPLICAS};
 use crate::calibrate;
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::CampaignArgs;
@@ -45,15 +42,11 @@ pub const REPLICA_DISKS: usize = 1200;
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
 #[command(allow_negative_numbers = true)]
 pub struct DiagnoseArgs {
-    /// The campaign (two or more curves: triaxial and uniaxial, and TWHC tests beside them)
-    /// and the model runs.
+    /// The campaign (two or more curves: triaxial and uniaxial, and TWHC tests beside them),
+    /// the model runs and the output.
     #[command(flatten)]
     #[serde(flatten)]
     pub campaign: CampaignArgs,
-    /// Output folder and --json.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub output: OutputArgs,
     /// The effects to try, comma-separated (default: every registered effect; `dem-cli
     /// effects` lists them).
     #[arg(long, value_name = "E1,E2,...", value_delimiter = ',')]
@@ -61,10 +54,6 @@ pub struct DiagnoseArgs {
     /// Evaluations of the baseline calibration (each runs every test).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BUDGET)]
     pub budget: usize,
-    /// The material, threads and seed, precision, the specimen.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub setup: ModelRunArgs,
     /// Stop early: `start` once the starting model's error on the campaign is known (a few
     /// model runs: how well does this model fit?), `baseline` once the baseline is
     /// calibrated. diagnose.json then has the `baseline` block so far and `stopped_after`.
@@ -82,30 +71,15 @@ pub struct DiagnoseArgs {
     /// Kinds of lab test the next test is chosen from, when the decision asks for one
     /// (`undecided`, or `none` without the power to have seen an effect): uniaxial, triaxial,
     /// twhc (one test at the model's pressure rate; needs --rmin 1.41 or finer).
-    #[arg(
-        long,
-        value_name = "K1,K2",
-        value_delimiter = ',',
-        default_value = "uniaxial,triaxial"
-    )]
+    #[arg(long, value_name = "K1,K2", value_delimiter = ',', default_value = "uniaxial,triaxial")]
     pub next_test_kinds: Vec<String>,
     /// Confining stresses of the triaxial tests the next test is chosen from, MPa.
-    #[arg(
-        long,
-        value_name = "MPA,...",
-        value_delimiter = ',',
-        default_value = "3,8"
-    )]
+    #[arg(long, value_name = "MPA,...", value_delimiter = ',', default_value = "3,8")]
     pub next_test_confining: Vec<f64>,
     /// Strain rates the next test is chosen from, as multiples of the lab's rate (the
     /// campaign's slowest test's): a second rate is what tells a rate-dependent strength from
     /// a stronger one.
-    #[arg(
-        long,
-        value_name = "F1,F2",
-        value_delimiter = ',',
-        default_value = "1,4"
-    )]
+    #[arg(long, value_name = "F1,F2", value_delimiter = ',', default_value = "1,4")]
     pub next_test_rates: Vec<f64>,
     /// Do not look for a next test (saves its model runs: about 10 per grid test).
     #[arg(long)]
@@ -127,8 +101,8 @@ pub const MIN_REPLICAS_WITHOUT_PRIOR: usize = 3;
 pub fn run(a: &DiagnoseArgs) -> Result<()> {
     let c = &a.campaign;
     c.validate(crate::lab::triaxial::DEFAULT_MAX_STRAIN)?;
-    a.setup.run.validate()?;
-    let start = a.setup.model.resolve()?;
+    c.setup.run.validate()?;
+    let start = c.setup.model.resolve()?;
     // The baseline's calibration moves the base knobs (an effect's, those and its value).
     calibrate::knobs_within_budget(&[], &start, a.budget, "the baseline's calibration")?;
     let names: Vec<&str> = EFFECTS.iter().map(|d| d.name).collect();
@@ -159,12 +133,12 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         budget: a.budget,
         strain_rate: c.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE),
         output_every: c.output_every,
-        precision: a.setup.kernel.precision,
-        seed: a.setup.run.seed,
-        threads: a.setup.run.threads,
+        precision: c.setup.kernel.precision,
+        seed: c.setup.run.seed,
+        threads: c.setup.run.threads,
         specimens: Vec::new(),
         pack_flags: None,
-        json: a.output.json,
+        json: c.setup.output.json,
         stop_after: a.stop_after,
         campaign_replicas: a.campaign_replicas,
         noise_prior: a.noise_prior,
@@ -179,7 +153,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         ));
     }
     let measured = job.measured()?;
-    crate::compare::twhc::check_flags(&measured, &a.setup.specimen)?;
+    crate::compare::twhc::check_flags(&measured, &c.setup.specimen)?;
     let tests = lab_tests(measured.clone())?;
     enough_features(&tests)?;
     if !a.no_next_test {
@@ -192,21 +166,21 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         )?;
     }
     let grid_twhc = job.grid.iter().any(|g| g.kind == TestKind::Twhc);
-    if grid_twhc && a.setup.specimen.specimen.is_empty() {
+    if grid_twhc && c.setup.specimen.specimen.is_empty() {
         twhc_resolution(
-            a.setup.specimen.packing.rmin,
-            a.setup.specimen.packing.rratio,
+            c.setup.specimen.packing.rmin,
+            c.setup.specimen.packing.rratio,
         )?;
     }
-    let dir = output_dir(a.output.out.as_ref(), "diagnose")?;
+    let dir = output_dir(c.setup.output.out.as_ref(), "diagnose")?;
     checkpoint::require_empty(&dir, "diagnosis")?;
-    let sp = &a.setup.specimen;
-    let replicas = match (a.campaign.replicas.count, sp.specimen.len()) {
+    let sp = &c.setup.specimen;
+    let replicas = match (c.replicas.count, sp.specimen.len()) {
         (Some(k), _) => Some(k),
         (None, 0) => {
             let n = sp
                 .packing
-                .pack_config(&start, &a.setup.run)?
+                .pack_config(&start, &c.setup.run)?
                 .disk_count()
                 .max(1);
             Some(((REPLICA_DISKS as f64 / n as f64).round() as usize).clamp(1, MAX_REPLICAS))
@@ -214,7 +188,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<()> {
         (None, _) => None,
     };
     job.specimens = sp
-        .replicas(&start, &a.setup.run, replicas)?
+        .replicas(&start, &c.setup.run, replicas)?
         .iter()
         .map(|s| s.to_text())
         .collect();
@@ -315,7 +289,7 @@ fn execute(dir: &Path, job: &Job, cache: Vec<Entry>) -> Result<()> {
                     "status": e.to_string(),
                     "model_runs": ev.runs(),
                 });
-                write_json(dir, &v)?;
+                atomic::write_json(&dir.join("diagnose.json"), &v)?;
             }
             Err(e)
         }
@@ -368,8 +342,8 @@ fn finish_early(
         "specimens": (0..job.specimens.len()).map(specimen_file).collect::<Vec<_>>(),
         "error": POINTWISE_ERROR,
     });
-    let json = write_json(dir, &crate::output::record::add(v, &job.record))?;
-    checkpoint::remove(dir)?;
+    let v = crate::output::record::add(v, &job.record);
+    let json = checkpoint::write_result(dir, "diagnose.json", &v)?;
     if job.json {
         println!("{json}");
     } else {
@@ -383,12 +357,6 @@ fn finish_early(
         );
     }
     Ok(())
-}
-
-fn write_json<T: Serialize>(dir: &Path, v: &T) -> Result<String> {
-    let json = serde_json::to_string_pretty(v).map_err(|e| CliError::Other(e.to_string()))?;
-    atomic::write(&dir.join("diagnose.json"), format!("{json}\n").as_bytes())?;
-    Ok(json)
 }
 
 /// The outputs of a full diagnosis: the compare reports of the baseline and of the best
@@ -478,8 +446,7 @@ fn finish(
         .map_err(|e| CliError::Other(e.to_string()))?;
     atomic::write(&dir.join("ranking.csv"), &csv)?;
 
-    let json = write_json(dir, &report)?;
-    checkpoint::remove(dir)?;
+    let json = checkpoint::write_result(dir, "diagnose.json", &report)?;
     if job.json {
         println!("{json}");
         return Ok(());

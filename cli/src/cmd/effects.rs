@@ -1,7 +1,7 @@
 //! `dem-cli effects`: the registered contact-law effects, their values' meaning, unit, range
 //! and default, straight from the registry (a new effect appears here without an edit).
 
-use crate::error::{CliError, Result};
+use crate::error::Result;
 use dem_core::law::effects::EFFECTS;
 
 /// Flags of `dem-cli effects`.
@@ -36,8 +36,7 @@ pub fn json() -> serde_json::Value {
 /// Prints the list.
 pub fn run(a: &EffectsArgs) -> Result<()> {
     if a.json {
-        let text =
-            serde_json::to_string_pretty(&json()).map_err(|e| CliError::Other(e.to_string()))?;
+        let text = crate::output::atomic::pretty_json(&json())?;
         println!("{text}");
         return Ok(());
     }

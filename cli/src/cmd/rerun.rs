@@ -105,37 +105,37 @@ pub fn run(a: &RerunArgs) -> Result<()> {
     match command {
         Some("triaxial") => {
             let mut t: TriaxialArgs = parse(flags, &path)?;
-            t.test.output.out = out;
+            t.test.job.setup.output.out = out;
             crate::cmd::triaxial::run("triaxial", t.confining, &t.test)
         }
         Some("uniaxial") => {
             let mut t: TestArgs = parse(flags, &path)?;
-            t.output.out = out;
+            t.job.setup.output.out = out;
             crate::cmd::triaxial::run("uniaxial", 0.0, &t)
         }
         Some("twhc") => {
             let mut t: TwhcArgs = parse(flags, &path)?;
-            t.output.out = out;
+            t.job.setup.output.out = out;
             crate::cmd::twhc::run(&t)
         }
         Some("report.json") => {
             let mut c: crate::cmd::compare::CompareArgs = parse(flags, &path)?;
-            c.output.out = out;
+            c.campaign.setup.output.out = out;
             crate::cmd::compare::run(&c)
         }
         Some("calibrate.json") => {
             let mut c: crate::cmd::calibrate::CalibrateArgs = parse(flags, &path)?;
-            c.output.out = out;
+            c.compare.campaign.setup.output.out = out;
             crate::cmd::calibrate::run(&c)
         }
         Some("sweep.json") => {
             let mut c: crate::cmd::sweep::SweepArgs = parse(flags, &path)?;
-            c.output.out = out;
+            c.job.setup.output.out = out;
             crate::cmd::sweep::run(&c)
         }
         Some("diagnose.json") => {
             let mut c: crate::cmd::diagnose::DiagnoseArgs = parse(flags, &path)?;
-            c.output.out = out;
+            c.campaign.setup.output.out = out;
             crate::cmd::diagnose::run(&c)
         }
         other => Err(bad(format!(

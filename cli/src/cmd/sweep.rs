@@ -10,15 +10,13 @@
 //! never stopped. A value that goes unstable is kept as far as it is valid and does not stop
 //! the others; the sweep then exits with code 3.
 
-use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
+use crate::args::{output_dir, JobArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::cmd::compare::check_rates;
 use crate::error::{CliError, Result};
 use crate::exec::sweep_value::{part, Finished, Outcome, Progress, ValueTask};
 use crate::exec::{self, Task};
-use crate::lab::triaxial::{
-    summarise, Controls, CurvePoint, Test, TriaxialConfig, DEFAULT_MAX_STRAIN,
-};
+use crate::lab::triaxial::{summarise, Controls, CurvePoint, Test, TriaxialConfig};
 use crate::lab::Precision;
 use crate::model::Model;
 use crate::output::{atomic, create_dir, csv, plot};
@@ -40,32 +38,15 @@ pub struct SweepArgs {
     /// Confining stress, MPa (0: uniaxial).
     #[arg(long, value_name = "MPA", default_value_t = 0.0)]
     pub confining: f64,
-    /// Axial strain rate, 1/s [default: 0.125]; a rate given is kept fixed.
-    #[arg(long, value_name = "1/S")]
-    pub strain_rate: Option<f64>,
-    /// How the platens are driven: `fixed` or `adaptive` (docs/triaxial.md, "Adaptive
-    /// loading") [default: fixed].
-    #[arg(long, value_name = "MODE")]
-    pub loading: Option<crate::lab::triaxial::Loading>,
-    /// Stop at this axial strain even before the residual stage.
-    #[arg(long, default_value_t = DEFAULT_MAX_STRAIN)]
-    pub max_strain: f64,
-    /// Axial strain between curve points (fraction).
-    #[arg(long, default_value_t = 1e-4)]
-    pub output_every: f64,
-    /// Output folder and --json.
+    /// The loading rate and drive, the strain reached, the curve's spacing.
     #[command(flatten)]
     #[serde(flatten)]
-    pub output: OutputArgs,
-    /// The material, threads and seed, precision, the specimen.
+    pub load: crate::cmd::triaxial::LoadingArgs,
+    /// Output folder, the model and its run, checkpoints (each value's, every STEPS of its
+    /// own steps).
     #[command(flatten)]
     #[serde(flatten)]
-    pub setup: ModelRunArgs,
-    /// Checkpoints (each value's, every STEPS of its own steps) and the time step's safety
-    /// factor.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub control: ControlArgs,
+    pub job: JobArgs,
 }
 
 /// One row of the sweep table.
@@ -169,15 +150,14 @@ struct Job {
 
 /// Runs the sweep.
 pub fn run(a: &SweepArgs) -> Result<()> {
-    let (strain_rate, loading) =
-        crate::cmd::triaxial::resolve_loading(a.strain_rate, a.loading, false)?;
-    check_rates(strain_rate, a.output_every, a.max_strain)?;
+    let (strain_rate, loading) = a.load.resolve(false)?;
+    check_rates(strain_rate, a.load.output_every, a.load.max_strain)?;
     if !(a.confining.is_finite() && (0.0..=1000.0).contains(&a.confining)) {
         return Err(CliError::bad("--confining (MPa)", a.confining, "[0, 1000]"));
     }
-    a.setup.run.validate()?;
-    a.control.validate()?;
-    let base = a.setup.model.resolve()?;
+    a.job.setup.run.validate()?;
+    a.job.control.validate()?;
+    let base = a.job.setup.model.resolve()?;
     let (names, values) = parse_param(&a.param)?;
     let mut models = Vec::new();
     for &v in &values {
@@ -189,8 +169,8 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         models.push(m);
     }
     let label = names.join("+");
-    let dir = output_dir(a.output.out.as_ref(), &format!("sweep-{label}"))?;
-    let (spec, _) = a.setup.specimen.obtain(&base, &a.setup.run)?;
+    let dir = output_dir(a.job.setup.output.out.as_ref(), &format!("sweep-{label}"))?;
+    let (spec, _) = a.job.setup.specimen.obtain(&base, &a.job.setup.run)?;
     let job = Job {
         kind: if a.confining == 0.0 {
             "uniaxial"
@@ -206,23 +186,23 @@ pub fn run(a: &SweepArgs) -> Result<()> {
         cfg: TriaxialConfig {
             confining: a.confining * 1e6,
             strain_rate,
-            max_strain: a.max_strain,
-            output_every: a.output_every,
+            max_strain: a.load.max_strain,
+            output_every: a.load.output_every,
             threads: 1,
-            seed: a.setup.run.seed,
+            seed: a.job.setup.run.seed,
             snapshots: 0,
             cycles: Default::default(),
             loading,
         },
         controls: Controls {
-            dt_safety: a.control.dt_safety,
+            dt_safety: a.job.control.dt_safety,
             ..Controls::default()
         },
-        threads: a.setup.run.threads,
-        precision: a.setup.kernel.precision,
-        json: a.output.json,
+        threads: a.job.setup.run.threads,
+        precision: a.job.setup.kernel.precision,
+        json: a.job.setup.output.json,
         specimen: spec.to_text(),
-        checkpoint_every: a.control.checkpoint_every,
+        checkpoint_every: a.job.control.checkpoint_every,
         record: crate::output::record::record(a, &[], std::slice::from_ref(&spec))?,
     };
     // Every value's test is built before the folder appears, so that what a test refuses (a
@@ -503,11 +483,10 @@ fn write_outputs(
         csv::triaxial_rows(&mut curves_csv, &test, kind, job.confining_mpa, c);
     }
     let text = curves_csv.into_string();
-    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::Other(e.to_string()))?;
     let overlay = overlay_svg(&report, curves, kind);
     let trend = trend_svg(&report, kind);
     atomic::write(&dir.join("sweep.csv"), table.as_bytes())?;
-    atomic::write(&dir.join("sweep.json"), format!("{json}\n").as_bytes())?;
+    atomic::write_json(&dir.join("sweep.json"), &report)?;
     atomic::write(&dir.join("curves.csv"), text.as_bytes())?;
     atomic::write(&dir.join("overlay.svg"), overlay.as_bytes())?;
     atomic::write(&dir.join("trend.svg"), trend.as_bytes())?;
@@ -516,8 +495,7 @@ fn write_outputs(
 
 fn print_table(dir: &Path, job: &Job, report: &SweepReport) -> Result<()> {
     if job.json {
-        let json =
-            serde_json::to_string_pretty(report).map_err(|e| CliError::Other(e.to_string()))?;
+        let json = crate::output::atomic::pretty_json(report)?;
         println!("{json}");
         return Ok(());
     }

@@ -5,14 +5,14 @@
 //! `--checkpoint-every` steps and on Ctrl-C. A resumed run continues from the checkpoint's
 //! exact step and writes the same bytes as a run never stopped, `wall_seconds` apart.
 
-use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
+use crate::args::{output_dir, JobArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{
     cycles, summarise, Controls, Cycles, DriverState, Event, Loading, Test, TriaxialConfig,
     TriaxialResult, DEFAULT_LOADING, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE, MAX_CYCLES,
 };
-use crate::output::summary::{CompressionSummary, CycleRecord, RunFacts, RunRecord};
+use crate::output::summary::{CompressionSummary, CycleRecord, RunFacts};
 use crate::output::{atomic, csv};
 use crate::run::{LabJob, Run, RunSetup};
 use crate::specimen::Specimen;
@@ -23,10 +23,10 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
-/// Flags of a compression test.
+/// How a compression run loads and records: the rate and how the platens are driven, how
+/// far it goes and how often it records a point (triaxial's, uniaxial's and sweep's flags).
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
-#[command(allow_negative_numbers = true)]
-pub struct TestArgs {
+pub struct LoadingArgs {
     /// Axial strain rate, 1/s (each platen moves at rate x height / 2) [default: 0.125]. A
     /// rate given here is kept fixed throughout, whatever --loading's default.
     #[arg(long, value_name = "1/S")]
@@ -43,10 +43,24 @@ pub struct TestArgs {
     /// Axial strain between curve points (fraction).
     #[arg(long, default_value_t = 1e-4)]
     pub output_every: f64,
-    /// Output folder and --json.
+}
+
+impl LoadingArgs {
+    /// The strain rate and the loading ([`resolve_loading`]); `cycles`: unload-reload cycles
+    /// are asked for.
+    pub fn resolve(&self, cycles: bool) -> Result<(f64, Loading)> {
+        resolve_loading(self.strain_rate, self.loading, cycles)
+    }
+}
+
+/// Flags of a compression test.
+#[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
+#[command(allow_negative_numbers = true)]
+pub struct TestArgs {
+    /// The loading rate and drive, the strain reached, the curve's spacing.
     #[command(flatten)]
     #[serde(flatten)]
-    pub output: OutputArgs,
+    pub load: LoadingArgs,
     /// Particle snapshots: N frames spread over the run made, one at the peak, one at the end
     /// (VTK .vtp of the disks and bonds and of the contact forces, with a .pvd series).
     #[arg(long, value_name = "N", default_value_t = 0)]
@@ -73,20 +87,16 @@ pub struct TestArgs {
     /// run's (flags that contradict them are refused); the loading flags are this run's.
     #[arg(long, value_name = "FILE")]
     pub from_state: Option<std::path::PathBuf>,
-    /// The material, threads and seed, precision, the specimen.
+    /// Output folder, the model and its run, checkpoints.
     #[command(flatten)]
     #[serde(flatten)]
-    pub setup: ModelRunArgs,
-    /// Checkpoints and the time step's safety factor.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub control: ControlArgs,
+    pub job: JobArgs,
 }
 
 impl TestArgs {
     /// The strain rate and the loading ([`resolve_loading`]).
     pub fn loading(&self) -> Result<(f64, Loading)> {
-        resolve_loading(self.strain_rate, self.loading, !self.cycle.is_empty())
+        self.load.resolve(!self.cycle.is_empty())
     }
 
     /// The validated unload-reload cycles.
@@ -105,7 +115,7 @@ impl TestArgs {
                 &format!("at most {MAX_CYCLES}"),
             ));
         }
-        let lowest = 3.0 * self.output_every;
+        let lowest = 3.0 * self.load.output_every;
         if !(self.unload_by >= lowest && self.unload_by <= 0.05) {
             return Err(CliError::bad(
                 "--unload-by",
@@ -118,13 +128,13 @@ impl TestArgs {
         }
         let mut last = self.unload_by;
         for &at in &self.cycle {
-            if !(at > last && at < self.max_strain) {
+            if !(at > last && at < self.load.max_strain) {
                 return Err(CliError::bad(
                     "--cycle",
                     at,
                     &format!(
                         "({last}, {}): above --unload-by {} and the cycle before, below --max-strain",
-                        self.max_strain, self.unload_by
+                        self.load.max_strain, self.unload_by
                     ),
                 ));
             }
@@ -206,29 +216,29 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         return Err(CliError::bad("--confining (MPa)", confining, "[0, 1000]"));
     }
     let (strain_rate, loading) = a.loading()?;
-    if !(a.max_strain > 0.0 && a.max_strain <= 0.5) {
-        return Err(CliError::bad("--max-strain", a.max_strain, "(0, 0.5]"));
+    if !(a.load.max_strain > 0.0 && a.load.max_strain <= 0.5) {
+        return Err(CliError::bad("--max-strain", a.load.max_strain, "(0, 0.5]"));
     }
-    if !(a.output_every > 0.0 && a.output_every <= a.max_strain / 10.0) {
+    if !(a.load.output_every > 0.0 && a.load.output_every <= a.load.max_strain / 10.0) {
         return Err(CliError::bad(
             "--output-every",
-            a.output_every,
-            &format!("(0, {}] (at least 10 points)", a.max_strain / 10.0),
+            a.load.output_every,
+            &format!("(0, {}] (at least 10 points)", a.load.max_strain / 10.0),
         ));
     }
     if a.snapshots > 1000 {
         return Err(CliError::bad("--snapshots", a.snapshots, "0 to 1000"));
     }
     let cycles = a.cycles()?;
-    a.setup.run.validate()?;
-    a.control.validate()?;
-    let model = a.setup.model.resolve()?;
+    a.job.setup.run.validate()?;
+    a.job.control.validate()?;
+    let model = a.job.setup.model.resolve()?;
     let label = if name == "uniaxial" {
         "uniaxial".to_string()
     } else {
         format!("triaxial-{confining}MPa")
     };
-    let dir = output_dir(a.output.out.as_ref(), &label)?;
+    let dir = output_dir(a.job.setup.output.out.as_ref(), &label)?;
     let kept = match &a.from_state {
         Some(p) => Some(kept_job(p, a, confining)?),
         None => None,
@@ -238,7 +248,7 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
             Specimen::parse(&k.setup.specimen, "the kept state's specimen")?,
             false,
         ),
-        None => a.setup.specimen.obtain(&model, &a.setup.run)?,
+        None => a.job.setup.specimen.obtain(&model, &a.job.setup.run)?,
     };
     let mut job = Job {
         name: name.to_string(),
@@ -247,21 +257,21 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
         cfg: TriaxialConfig {
             confining: confining * 1e6,
             strain_rate,
-            max_strain: a.max_strain,
-            output_every: a.output_every,
-            threads: a.setup.run.threads,
-            seed: a.setup.run.seed,
+            max_strain: a.load.max_strain,
+            output_every: a.load.output_every,
+            threads: a.job.setup.run.threads,
+            seed: a.job.setup.run.seed,
             snapshots: a.snapshots,
             cycles,
             loading,
         },
         controls: Controls {
-            dt_safety: a.control.dt_safety,
+            dt_safety: a.job.control.dt_safety,
             stop_at_peak: a.stop_at_peak,
             ..Controls::default()
         },
-        json: a.output.json,
-        setup: RunSetup::start(&a.setup.kernel, &a.control, model, &spec, packed),
+        json: a.job.setup.output.json,
+        setup: RunSetup::start(&a.job.setup.kernel, &a.job.control, model, &spec, packed),
         settings: crate::output::summary::settings(a, (name == "triaxial").then_some(confining))?,
         keep_state: a.keep_state,
         from_state: a.from_state.clone(),
@@ -277,8 +287,8 @@ pub fn run(name: &str, confining: f64, a: &TestArgs) -> Result<()> {
 /// The job that kept the state at `path`, checked against this run's flags: a kept state
 /// fixes the specimen, the model, the confining stress, the precision and the time step.
 fn kept_job(path: &Path, a: &TestArgs, confining: f64) -> Result<Job> {
-    let m = &a.setup.model;
-    if !a.setup.specimen.specimen.is_empty()
+    let m = &a.job.setup.model;
+    if !a.job.setup.specimen.specimen.is_empty()
         || m.material.material.is_some()
         || m.material.model.is_some()
         || !m.material.sets.is_empty()
@@ -305,17 +315,17 @@ fn kept_job(path: &Path, a: &TestArgs, confining: f64) -> Result<Job> {
             &why(format!("{}", k.confining_mpa)),
         ));
     }
-    if a.setup.kernel.precision != k.setup.precision {
+    if a.job.setup.kernel.precision != k.setup.precision {
         return Err(CliError::bad(
             "--precision",
-            a.setup.kernel.precision.name(),
+            a.job.setup.kernel.precision.name(),
             &why(k.setup.precision.name().to_string()),
         ));
     }
-    if a.control.dt_safety != k.controls.dt_safety {
+    if a.job.control.dt_safety != k.controls.dt_safety {
         return Err(CliError::bad(
             "--dt-safety",
-            a.control.dt_safety,
+            a.job.control.dt_safety,
             &why(format!("{}", k.controls.dt_safety)),
         ));
     }
@@ -454,14 +464,7 @@ fn summary(
                 return_deviatoric_mpa: c.return_q / 1e6,
             })
             .collect(),
-        run: RunRecord::new(
-            facts,
-            spec,
-            &job.setup.model,
-            job.setup.precision,
-            job.cfg.threads,
-            job.cfg.seed,
-        ),
+        run: job.setup.record(facts, spec, job.cfg.threads, job.cfg.seed),
     }
 }
 
@@ -472,7 +475,7 @@ fn print_summary(
     summary: &CompressionSummary,
     end_strain: f64,
 ) -> Result<()> {
-    let json = serde_json::to_string_pretty(summary).map_err(|e| CliError::Other(e.to_string()))?;
+    let json = crate::output::atomic::pretty_json(summary)?;
     let (name, confining) = (&job.name, job.confining_mpa);
     if job.json {
         println!("{json}");
@@ -545,8 +548,7 @@ fn write_outputs(
         &dir.join("curve.csv"),
         csv::triaxial_curve(label, kind, confining, &r.curve).as_bytes(),
     )?;
-    let json = serde_json::to_string_pretty(summary).map_err(|e| CliError::Other(e.to_string()))?;
-    atomic::write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    atomic::write_json(&dir.join("summary.json"), summary)?;
     super::figures::triaxial(dir, kind, confining, r, summary)?;
     Ok(())
 }

@@ -3,7 +3,7 @@
 //! test of a rectangle with a central hole); flags, the checkpointed run, and the outputs
 //! (`curve.csv`, `summary.json`, `plot.svg`, `damage.svg`, `broken_bonds.csv`).
 
-use crate::args::{output_dir, ControlArgs, ModelRunArgs, OutputArgs};
+use crate::args::{output_dir, JobArgs};
 use crate::checkpoint::{self, Checkpoint};
 use crate::error::{CliError, Result};
 use crate::lab::triaxial::{Controls, TriaxialConfig, DEFAULT_MAX_STRAIN, DEFAULT_STRAIN_RATE};
@@ -84,18 +84,10 @@ pub struct TwhcArgs {
     /// Largest axial strain of the plate (fraction).
     #[arg(long)]
     pub max_strain: Option<f64>,
-    /// Output folder and --json.
+    /// Output folder, the model and its run, checkpoints.
     #[command(flatten)]
     #[serde(flatten)]
-    pub output: OutputArgs,
-    /// The material, threads and seed, precision, the specimen.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub setup: ModelRunArgs,
-    /// Checkpoints and the time step's safety factor.
-    #[command(flatten)]
-    #[serde(flatten)]
-    pub control: ControlArgs,
+    pub job: JobArgs,
 }
 
 /// `summary.json`.
@@ -244,7 +236,7 @@ fn validate(a: &TwhcArgs) -> Result<()> {
             }
             // The annulus is cut from a block packed --outer wide, so a block size given is
             // not used: refused, not ignored (flags are not defaults only when they differ).
-            let p = &a.setup.specimen.packing;
+            let p = &a.job.setup.specimen.packing;
             for (flag, v, default) in [
                 ("--width", p.width, DEFAULT_BLOCK.0),
                 ("--height", p.height, DEFAULT_BLOCK.1),
@@ -259,11 +251,12 @@ fn validate(a: &TwhcArgs) -> Result<()> {
         }
         Geometry::Plate => {
             let side = a
+                .job
                 .setup
                 .specimen
                 .packing
                 .width
-                .min(a.setup.specimen.packing.height);
+                .min(a.job.setup.specimen.packing.height);
             if a.borehole >= side {
                 return Err(CliError::bad(
                     "--borehole (mm)",
@@ -293,26 +286,26 @@ fn validate(a: &TwhcArgs) -> Result<()> {
             in_range("--max-strain", max, 0.0, 0.5)?;
         }
     }
-    a.setup.run.validate()?;
-    a.control.validate()
+    a.job.setup.run.validate()?;
+    a.job.control.validate()
 }
 
 /// The specimen of the test: the given file (a block is cut, an annulus used as it is) or a
 /// packed block, cut.
 fn specimen(a: &TwhcArgs, model: &Model) -> Result<(Specimen, bool)> {
-    if a.setup.specimen.specimen.is_empty() {
+    if a.job.setup.specimen.specimen.is_empty() {
         check_hole(
             a.borehole,
-            a.setup.specimen.packing.rmin,
-            a.setup.specimen.packing.rratio,
+            a.job.setup.specimen.packing.rmin,
+            a.job.setup.specimen.packing.rratio,
         )?;
     }
-    let mut block_args = a.setup.specimen.clone();
+    let mut block_args = a.job.setup.specimen.clone();
     if a.geometry == Geometry::Annulus {
         block_args.packing.width = a.outer;
         block_args.packing.height = a.outer;
     }
-    let (block, packed) = block_args.obtain(model, &a.setup.run)?;
+    let (block, packed) = block_args.obtain(model, &a.job.setup.run)?;
     let spec = match (a.geometry, block.shape) {
         (Geometry::Annulus, Shape::Annulus { .. }) => {
             // An annulus file has its own diameters (outer_mm, inner_mm): flags that would
@@ -350,7 +343,7 @@ fn hole_of(a: &TwhcArgs, spec: &Specimen) -> f64 {
 pub fn run(a: &TwhcArgs) -> Result<()> {
     let started = Instant::now();
     validate(a)?;
-    let model = a.setup.model.resolve()?;
+    let model = a.job.setup.model.resolve()?;
     let label = match a.geometry {
         Geometry::Annulus => "twhc".to_string(),
         Geometry::Plate => format!(
@@ -358,7 +351,7 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
             a.confining.unwrap_or(DEFAULT_PLATE_CONFINING)
         ),
     };
-    let dir = output_dir(a.output.out.as_ref(), &label)?;
+    let dir = output_dir(a.job.setup.output.out.as_ref(), &label)?;
     let (spec, packed) = specimen(a, &model)?;
     let borehole = hole_of(a, &spec);
     let outer = match spec.shape {
@@ -372,9 +365,9 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         hold_time: a.hold_time,
         output_every: a.output_every * 1e6,
         borehole: borehole * 1e-3,
-        threads: a.setup.run.threads,
-        seed: a.setup.run.seed,
-        dt_safety: a.control.dt_safety,
+        threads: a.job.setup.run.threads,
+        seed: a.job.setup.run.seed,
+        dt_safety: a.job.control.dt_safety,
     };
     let plate = (a.geometry == Geometry::Plate).then(|| {
         (
@@ -383,14 +376,14 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
                 strain_rate: a.strain_rate.unwrap_or(DEFAULT_STRAIN_RATE),
                 max_strain: a.max_strain.unwrap_or(DEFAULT_MAX_STRAIN),
                 output_every: 1e-4,
-                threads: a.setup.run.threads,
-                seed: a.setup.run.seed,
+                threads: a.job.setup.run.threads,
+                seed: a.job.setup.run.seed,
                 snapshots: 0,
                 cycles: Default::default(),
                 loading: Default::default(),
             },
             Controls {
-                dt_safety: a.control.dt_safety,
+                dt_safety: a.job.control.dt_safety,
                 ..Controls::default()
             },
         )
@@ -402,8 +395,8 @@ pub fn run(a: &TwhcArgs) -> Result<()> {
         borehole_mm: borehole,
         cfg,
         plate,
-        json: a.output.json,
-        setup: RunSetup::start(&a.setup.kernel, &a.control, model, &spec, packed),
+        json: a.job.setup.output.json,
+        setup: RunSetup::start(&a.job.setup.kernel, &a.job.control, model, &spec, packed),
         settings: crate::output::summary::settings(a, None)?,
     };
     crate::run::execute(&dir, job, spec, None, started)
@@ -560,14 +553,7 @@ fn summary(
         broken_tension: last.map_or(0, |p| p.broken_tension),
         broken_shear: last.map_or(0, |p| p.broken_shear),
         peak_pressure_mpa: r.curve.iter().map(|p| p.pressure).fold(0.0, f64::max) / 1e6,
-        run: RunRecord::new(
-            facts,
-            spec,
-            &job.setup.model,
-            job.setup.precision,
-            job.cfg.threads,
-            job.cfg.seed,
-        ),
+        run: job.setup.record(facts, spec, job.cfg.threads, job.cfg.seed),
     }
 }
 
@@ -580,8 +566,7 @@ fn write_outputs(dir: &Path, job: &Job, r: &TwhcResult, s: &Summary) -> Result<(
         &dir.join("broken_bonds.csv"),
         csv::broken_bonds(&r.breaks).as_bytes(),
     )?;
-    let json = serde_json::to_string_pretty(s).map_err(|e| CliError::Other(e.to_string()))?;
-    atomic::write(&dir.join("summary.json"), format!("{json}\n").as_bytes())?;
+    atomic::write_json(&dir.join("summary.json"), s)?;
     atomic::write(&dir.join("plot.svg"), plot_svg(job, r, s).as_bytes())?;
     let title = match s.breakout_angle_deg {
         Some(b) => format!("{}: broken bonds; breakout axis {b:.0} deg", job.label),
@@ -671,7 +656,7 @@ fn plot_svg(job: &Job, r: &TwhcResult, s: &Summary) -> String {
 
 fn print_summary(dir: &Path, job: &Job, s: &Summary) -> Result<()> {
     if job.json {
-        let json = serde_json::to_string_pretty(s).map_err(|e| CliError::Other(e.to_string()))?;
+        let json = crate::output::atomic::pretty_json(s)?;
         println!("{json}");
         return Ok(());
     }

@@ -37,6 +37,19 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     Ok(())
 }
 
+/// Writes `v` to `path` as pretty JSON with a final newline, atomically, and returns the JSON
+/// text (what `--json` prints, so stdout and the file agree).
+pub fn write_json<T: serde::Serialize>(path: &Path, v: &T) -> Result<String> {
+    let json = pretty_json(v)?;
+    write(path, format!("{json}\n").as_bytes())?;
+    Ok(json)
+}
+
+/// `v` as pretty JSON.
+pub fn pretty_json<T: serde::Serialize>(v: &T) -> Result<String> {
+    serde_json::to_string_pretty(v).map_err(|e| CliError::Other(e.to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

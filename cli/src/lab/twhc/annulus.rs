@@ -95,9 +95,8 @@ pub struct AnnulusState {
 pub struct Annulus<R: Real, E: Effect<R> = ()> {
     w: LabWorld<R, E>,
     cfg: TwhcConfig,
-    dt: f64,
+    // The time step and the disk count are the world's (`dt()`, `particles()`), not copies.
     steps_per_point: u64,
-    particles: usize,
     st: AnnulusState,
 }
 
@@ -216,7 +215,7 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
             work: 0.0,
             checked_step: 0,
         };
-        Ok(Self::assemble(w, spec, cfg, st))
+        Ok(Self::assemble(w, cfg, st))
     }
 
     /// Rebuilds a test from a checkpoint; `spec`, `model` and `cfg` must be the original ones.
@@ -229,16 +228,14 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
     ) -> Result<Self> {
         annulus_shape(spec)?;
         let w = restored_world::<R, E>(spec, model, cfg.threads, world, 0)?;
-        Ok(Self::assemble(w, spec, cfg, st))
+        Ok(Self::assemble(w, cfg, st))
     }
 
-    fn assemble(w: LabWorld<R, E>, spec: &Specimen, cfg: &TwhcConfig, st: AnnulusState) -> Self {
+    fn assemble(w: LabWorld<R, E>, cfg: &TwhcConfig, st: AnnulusState) -> Self {
         let dt = w.config.dt.f64();
         Annulus {
             steps_per_point: ((cfg.output_every / (cfg.pressure_rate * dt)).ceil() as u64).max(1),
             cfg: *cfg,
-            dt,
-            particles: spec.disks.len(),
             w,
             st,
         }
@@ -251,7 +248,7 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
 
     /// The time step, s.
     pub fn dt(&self) -> f64 {
-        self.dt
+        self.w.config.dt.f64()
     }
 
     /// The external pressure now, Pa.
@@ -293,7 +290,7 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
                 k.applied.x().f64() * k.vel.x().f64() + k.applied.y().f64() * k.vel.y().f64()
             })
             .sum::<f64>()
-            * self.dt;
+            * self.dt();
         let steps = self.w.steps();
         if steps.is_multiple_of(BREAK_SCAN) {
             self.st.observer.scan(&self.w, p);
@@ -353,7 +350,8 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
 
     fn check(&mut self) -> Result<()> {
         let (e0, work) = (self.st.energy0, self.st.work);
-        match crate::lab::instability(&mut self.w, self.dt, e0, work, &[]) {
+        let dt = self.dt();
+        match crate::lab::instability(&mut self.w, dt, e0, work, &[]) {
             Some(what) => Err(self.unstable(what)),
             None => {
                 self.st.checked_step = self.w.steps();
@@ -379,7 +377,7 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
             self.w.steps(),
             "loading",
             &what,
-            self.dt,
+            self.dt(),
             self.cfg.dt_safety,
             "--pressure-rate",
             &ends,
@@ -399,8 +397,8 @@ impl<R: Real, E: EffectSet<R>> Annulus<R, E> {
             &self.w,
             &self.st.observer,
             self.st.outer_radius,
-            self.particles,
-            self.dt,
+            self.w.disks().len(),
+            self.dt(),
             stop,
         )
     }
