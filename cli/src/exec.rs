@@ -194,6 +194,15 @@ pub trait Watch: Sync {
     }
 }
 
+/// Names the phase the batches that follow belong to (diagnose's "baseline's calibration"),
+/// for an MPI job's closing lines: each phase's idle share of the serving ranks, which says
+/// where more ranks would help. Changes nothing else; outside an MPI job it does nothing.
+pub fn phase(name: &str) {
+    #[cfg(feature = "mpi")]
+    farm::phase(name);
+    let _ = name;
+}
+
 /// Runs `tasks` on `on` and gives their results in the tasks' order: in an MPI job on the
 /// other ranks, else on `pool` (one thread per run). The first error stops the batch.
 pub fn run_batch(

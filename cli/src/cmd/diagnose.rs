@@ -413,6 +413,7 @@ fn finish(
         })
         .collect();
     let settings = job.settings();
+    crate::exec::phase("the reports");
     for (name, m) in [("baseline", &baseline), ("best", &best_model)] {
         let bar = crate::progress::counter(
             crate::compare::campaign_runs(&measured, specs.len()),

@@ -146,6 +146,7 @@ pub(crate) fn conclude(
             "verification: {} at {:.4} with the knobs refitted, on every test",
             effects[e].name, fit.strength
         ));
+        crate::exec::phase("the verification");
         let runs = ev.assess(&all.iter().map(|&i| (m, i)).collect::<Vec<_>>())?;
         let fv: Vec<Values> = runs
             .iter()

@@ -66,6 +66,7 @@ pub(crate) fn next_test_of(
     // asked of the model) is left out of the ranking, said why, and the others go on; the
     // campaign's own runs are not at stake here.
     let mut failed: Vec<String> = Vec::new();
+    crate::exec::phase("the next test's grid");
     let mut grid_runs: Vec<Option<Vec<Run>>> = Vec::with_capacity(job.grid.len());
     for (g, chunk) in pairs.chunks(per).enumerate() {
         match ev.assess(chunk) {

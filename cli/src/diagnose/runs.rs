@@ -70,6 +70,7 @@ pub(crate) fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[LabTest]) -> Resu
             job.budget
         ));
     }
+    crate::exec::phase("the start model's score");
     let start_error = diagnose::rms(ev.scores(&job.start, &all)?.iter().map(|s| s.error));
     crate::progress::note(&format!(
         "start model: error {start_error:.4} on {n} tests ({} replica specimen(s))",
@@ -78,6 +79,7 @@ pub(crate) fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[LabTest]) -> Resu
     if job.stop_after == Some(StopAfter::Start) {
         return Ok(Reached::Start { start_error });
     }
+    crate::exec::phase("the baseline's calibration");
     let (baseline, baseline_error) = ev.fit(&base_knobs, &job.start, &all, job.budget, RHO_BASE)?;
     crate::progress::note(&format!(
         "baseline calibrated: error {start_error:.4} -> {baseline_error:.4} ({} model runs so far)",
@@ -131,6 +133,7 @@ pub(crate) fn diagnose_all(ev: &Evaluator, job: &Job, tests: &[LabTest]) -> Resu
         .iter()
         .flat_map(|m| all.iter().map(move |&i| (*m, i)))
         .collect();
+    crate::exec::phase("the Jacobian and the signatures");
     let flat = ev.assess(&pairs)?;
     let runs: Vec<Vec<Run>> = flat.chunks(n).map(|c| c.to_vec()).collect();
     let probes = models[1..=base_knobs.len()].to_vec();

@@ -6,6 +6,13 @@
 //! Messages are postcard bytes (the checkpoints' encoding, exact for every f64). A rank keeps
 //! the specimens it was last sent, so a batch on the same specimens (each COBYLA evaluation of
 //! a calibration) sends only its runs.
+//!
+//! The closing lines give each rank's idle share of the whole job and, per phase (a label the
+//! command sets with [`super::phase`], else the command's name), the serving ranks' idle share
+//! over that phase's batches: 1 - busy / (wall x serving ranks), busy a run's time from its
+//! hand-out to its result. A phase's batches are its own measure of fit (a batch of 3 runs on
+//! 2 ranks leaves one idle for a round); the time between batches, when rank 0 alone works
+//! (packing, statistics, writing), is given apart.
 
 use super::{Output, Specimens, Task, Watch};
 use crate::error::{CliError, Result};
@@ -34,6 +41,25 @@ static WORKERS: AtomicUsize = AtomicUsize::new(0);
 static SENT: Mutex<Vec<Option<u64>>> = Mutex::new(Vec::new());
 /// Each rank's runs and the seconds it spent on them (index: rank), for the closing line.
 static BUSY: Mutex<Vec<(usize, f64)>> = Mutex::new(Vec::new());
+/// The phase the batches that follow belong to.
+static PHASE: Mutex<String> = Mutex::new(String::new());
+/// Each phase's batches, in the order the phases began, for the closing lines.
+static PHASES: Mutex<Vec<Tally>> = Mutex::new(Vec::new());
+
+/// A phase's batches: how many, their runs, their wall time and the serving ranks' busy time
+/// in them, seconds.
+struct Tally {
+    name: String,
+    batches: usize,
+    runs: usize,
+    wall: f64,
+    busy: f64,
+}
+
+/// Labels the batches that follow (see [`super::phase`]).
+pub(super) fn phase(name: &str) {
+    *PHASE.lock().expect("phase") = name.to_string();
+}
 
 /// Ranks serving runs for this process (rank 0 of an MPI job of N ranks: N - 1).
 pub(super) fn workers() -> usize {
@@ -152,6 +178,13 @@ pub(super) fn launched(args: &[OsString], f: impl FnOnce() -> u8) -> u8 {
     WORKERS.store(size as usize - 1, Ordering::Relaxed);
     *SENT.lock().expect("sent") = vec![None; size as usize];
     *BUSY.lock().expect("busy") = vec![(0, 0.0); size as usize];
+    // The subcommand (the only flag before it, -q, takes no value), until the command says.
+    let command = args
+        .iter()
+        .skip(1)
+        .map(|a| a.to_string_lossy())
+        .find(|a| !a.starts_with('-'));
+    phase(&command.unwrap_or_default());
     eprintln!(
         "mpi: {size} ranks: rank 0 hands the model runs out to the {} others",
         size - 1
@@ -175,6 +208,22 @@ pub(super) fn launched(args: &[OsString], f: impl FnOnce() -> u8) -> u8 {
             ))
             .collect::<Vec<_>>()
             .join(", ")
+    );
+    let phases = PHASES.lock().expect("phases");
+    let serving = (size - 1) as f64;
+    for p in phases.iter() {
+        eprintln!(
+            "mpi: {}: {} run(s) in {} batch(es), {:.1} s, serving ranks idle {:.0} %",
+            p.name,
+            p.runs,
+            p.batches,
+            p.wall,
+            100.0 * (1.0 - p.busy / (p.wall.max(1e-9) * serving)).max(0.0)
+        );
+    }
+    eprintln!(
+        "mpi: between batches (rank 0 alone): {:.1} s",
+        (wall - phases.iter().map(|p| p.wall).sum::<f64>()).max(0.0)
     );
     code
 }
@@ -239,10 +288,47 @@ fn serve(world: &SimpleCommunicator) -> u8 {
     }
 }
 
+/// Rank 0's batch (see [`hand_out`]), tallied under the current phase.
+pub(super) fn run_batch(on: Specimens, tasks: &[Task], watch: &dyn Watch) -> Result<Vec<Output>> {
+    let done = || {
+        let b = BUSY.lock().expect("busy");
+        (
+            b.iter().map(|x| x.0).sum::<usize>(),
+            b.iter().map(|x| x.1).sum::<f64>(),
+        )
+    };
+    let (start, (runs0, busy0)) = (std::time::Instant::now(), done());
+    let out = hand_out(on, tasks, watch);
+    if !tasks.is_empty() {
+        let (wall, (runs, busy)) = (start.elapsed().as_secs_f64(), done());
+        let name = PHASE.lock().expect("phase").clone();
+        let mut phases = PHASES.lock().expect("phases");
+        let i = match phases.iter().position(|p| p.name == name) {
+            Some(i) => i,
+            None => {
+                phases.push(Tally {
+                    name,
+                    batches: 0,
+                    runs: 0,
+                    wall: 0.0,
+                    busy: 0.0,
+                });
+                phases.len() - 1
+            }
+        };
+        let p = &mut phases[i];
+        p.batches += 1;
+        p.runs += runs - runs0;
+        p.wall += wall;
+        p.busy += busy - busy0;
+    }
+    out
+}
+
 /// Rank 0's batch: each run handed to the next free rank, the results kept in the batch's
 /// order. After an error no run is started; those running are waited for (and seen by `watch`,
 /// so a checkpoint keeps them), then the error of the earliest run is given.
-pub(super) fn run_batch(on: Specimens, tasks: &[Task], watch: &dyn Watch) -> Result<Vec<Output>> {
+fn hand_out(on: Specimens, tasks: &[Task], watch: &dyn Watch) -> Result<Vec<Output>> {
     let world = SimpleCommunicator::world();
     let context = encode(&(on.specs, on.annuli));
     let fp = crate::checkpoint::fnv64(&context);
