@@ -170,7 +170,10 @@ def test_ctrl_c_raises_and_leaves_a_resumable_run(spec, tmp_path, monkeypatch):
     monkeypatch.setenv("DEM_PROGRESS_SECONDS", "0.05")
     monkeypatch.setattr(sys, "stderr", Stderr(interrupt=True))
     out = tmp_path / "stopped"
-    args = dict(specimen=spec, threads=1, max_strain=0.01)
+    # A slow rate (about 2 s of run): the interrupt is pressed at the first progress line the
+    # calling thread writes, which it does every 0.1 s, and a run of 0.6 s could end first on a
+    # loaded machine (CI, 2026-12-25: "DID NOT RAISE").
+    args = dict(specimen=spec, threads=1, max_strain=0.01, strain_rate=0.03)
     with pytest.raises(KeyboardInterrupt):
         dem.uniaxial(out=out, **args)
     assert (out / "checkpoint.bin").is_file()
