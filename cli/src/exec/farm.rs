@@ -185,10 +185,13 @@ pub(super) fn launched(args: &[OsString], f: impl FnOnce() -> u8) -> u8 {
         .map(|a| a.to_string_lossy())
         .find(|a| !a.starts_with('-'));
     phase(&command.unwrap_or_default());
-    eprintln!(
+    // The `mpi:` lines are progress, silenced by -q like the rest; the command sets the flag
+    // again when it starts, but this first line comes before it.
+    crate::progress::set_quiet(args.iter().any(|a| a == "-q" || a == "--quiet"));
+    crate::progress::note(&format!(
         "mpi: {size} ranks: rank 0 hands the model runs out to the {} others",
         size - 1
-    );
+    ));
     let start = std::time::Instant::now();
     // Dropped before `universe` (MPI_Finalize, which waits for every rank), also when `f`
     // panics: the serving ranks are told to stop, so the job ends instead of hanging.
@@ -196,7 +199,7 @@ pub(super) fn launched(args: &[OsString], f: impl FnOnce() -> u8) -> u8 {
     let code = f();
     let wall = start.elapsed().as_secs_f64().max(1e-9);
     let busy = BUSY.lock().expect("busy");
-    eprintln!(
+    crate::progress::note(&format!(
         "mpi: {} model run(s) in {wall:.1} s; {}",
         busy.iter().map(|b| b.0).sum::<usize>(),
         busy.iter()
@@ -208,23 +211,23 @@ pub(super) fn launched(args: &[OsString], f: impl FnOnce() -> u8) -> u8 {
             ))
             .collect::<Vec<_>>()
             .join(", ")
-    );
+    ));
     let phases = PHASES.lock().expect("phases");
     let serving = (size - 1) as f64;
     for p in phases.iter() {
-        eprintln!(
+        crate::progress::note(&format!(
             "mpi: {}: {} run(s) in {} batch(es), {:.1} s, serving ranks idle {:.0} %",
             p.name,
             p.runs,
             p.batches,
             p.wall,
             100.0 * (1.0 - p.busy / (p.wall.max(1e-9) * serving)).max(0.0)
-        );
+        ));
     }
-    eprintln!(
+    crate::progress::note(&format!(
         "mpi: between batches (rank 0 alone): {:.1} s",
         (wall - phases.iter().map(|p| p.wall).sum::<f64>()).max(0.0)
-    );
+    ));
     code
 }
 
