@@ -100,11 +100,29 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    match Cli::try_parse_from(argv) {
-        Ok(cli) => match dispatch(cli) {
-            Ok(()) => Outcome::Done,
-            Err(e) => Outcome::Failed(e),
-        },
+    use clap::{CommandFactory, FromArgMatches};
+    let parsed = Cli::command()
+        .try_get_matches_from(argv)
+        .and_then(|m| Cli::from_arg_matches(&m).map(|cli| (cli, m)));
+    match parsed {
+        Ok((mut cli, m)) => {
+            // twhc refuses a flag of the other geometry when it is typed, not when its value
+            // differs from the default (a default typed is still a flag that would be ignored).
+            if let (Command::Twhc(a), Some(("twhc", sub))) = (&mut cli.command, m.subcommand()) {
+                a.typed = sub
+                    .ids()
+                    .filter(|id| {
+                        sub.value_source(id.as_str())
+                            == Some(clap::parser::ValueSource::CommandLine)
+                    })
+                    .map(|id| id.to_string())
+                    .collect();
+            }
+            match dispatch(cli) {
+                Ok(()) => Outcome::Done,
+                Err(e) => Outcome::Failed(e),
+            }
+        }
         Err(e) => Outcome::Usage(e),
     }
 }

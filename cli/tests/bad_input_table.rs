@@ -781,4 +781,13 @@ fn t05_flags_of_the_other_geometry() {
         &["twhc", "--geometry", "plate", "--pressure-rate", "5"],
         &["--pressure-rate", "annulus only"],
     );
+    // Typed at its default value, a flag of the other geometry is still one it would ignore.
+    rejects(
+        &["twhc", "--geometry", "plate", "--outer", "63.5"],
+        &["--outer", "annulus only"],
+    );
+    rejects(
+        &["twhc", "--height", "127"],
+        &["--height", "--geometry plate"],
+    );
 }

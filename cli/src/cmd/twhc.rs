@@ -43,8 +43,6 @@ const DEFAULT_OUTER: f64 = 63.5;
 const DEFAULT_BOREHOLE: f64 = 15.0;
 /// `--pressure-max`'s default, MPa.
 const DEFAULT_PRESSURE_MAX: f64 = 50.0;
-/// The packing block's default size, mm (PackingArgs' `--width` and `--height`).
-const DEFAULT_BLOCK: (f64, f64) = (63.5, 127.0);
 
 /// Flags of `dem-cli twhc`.
 #[derive(clap::Args, Debug, Clone, Serialize, Deserialize)]
@@ -88,6 +86,20 @@ pub struct TwhcArgs {
     #[command(flatten)]
     #[serde(flatten)]
     pub job: JobArgs,
+    /// The flags typed on the command line (clap's ids, the field names), which the parser's
+    /// caller fills ([`crate::app::run_args`]): a flag of the other geometry is refused when
+    /// typed, even at its default value. Empty when the flags come from a record (`rerun`),
+    /// whose run was checked when it was typed.
+    #[arg(skip)]
+    #[serde(skip)]
+    pub typed: Vec<String>,
+}
+
+impl TwhcArgs {
+    /// Whether the flag with clap id `id` was typed.
+    fn typed(&self, id: &str) -> bool {
+        self.typed.iter().any(|t| t == id)
+    }
 }
 
 /// `summary.json`.
@@ -235,13 +247,9 @@ fn validate(a: &TwhcArgs) -> Result<()> {
                 }
             }
             // The annulus is cut from a block packed --outer wide, so a block size given is
-            // not used: refused, not ignored (flags are not defaults only when they differ).
-            let p = &a.job.setup.specimen.packing;
-            for (flag, v, default) in [
-                ("--width", p.width, DEFAULT_BLOCK.0),
-                ("--height", p.height, DEFAULT_BLOCK.1),
-            ] {
-                if v != default {
+            // not used: refused, not ignored.
+            for (flag, id) in [("--width", "width"), ("--height", "height")] {
+                if a.typed(id) {
                     return Err(CliError::Input(format!(
                         "{flag} applies to --geometry plate only: the annulus is cut from a block packed --outer = {} mm wide and high",
                         a.outer
@@ -266,9 +274,9 @@ fn validate(a: &TwhcArgs) -> Result<()> {
             }
             for (flag, given) in [
                 ("--hold", a.hold.is_some()),
-                ("--outer", a.outer != DEFAULT_OUTER),
-                ("--pressure-rate", a.pressure_rate != DEFAULT_PRESSURE_RATE),
-                ("--pressure-max", a.pressure_max != DEFAULT_PRESSURE_MAX),
+                ("--outer", a.typed("outer")),
+                ("--pressure-rate", a.typed("pressure_rate")),
+                ("--pressure-max", a.typed("pressure_max")),
             ] {
                 if given {
                     return Err(CliError::Input(format!(
@@ -311,8 +319,8 @@ fn specimen(a: &TwhcArgs, model: &Model) -> Result<(Specimen, bool)> {
             // An annulus file has its own diameters (outer_mm, inner_mm): flags that would
             // set others are refused, not ignored.
             for (flag, given) in [
-                ("--outer", a.outer != DEFAULT_OUTER),
-                ("--borehole", a.borehole != DEFAULT_BOREHOLE),
+                ("--outer", a.typed("outer")),
+                ("--borehole", a.typed("borehole")),
             ] {
                 if given {
                     return Err(CliError::Input(format!(
