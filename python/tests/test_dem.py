@@ -10,6 +10,7 @@ import importlib.metadata
 import io
 import json
 import os
+import signal
 import subprocess
 import sys
 import tomllib
@@ -168,14 +169,18 @@ def test_progress_goes_to_sys_stderr_and_quiet_silences_it(spec, tmp_path, monke
 
 def test_ctrl_c_raises_and_leaves_a_resumable_run(spec, tmp_path, monkeypatch):
     monkeypatch.setenv("DEM_PROGRESS_SECONDS", "0.05")
-    monkeypatch.setattr(sys, "stderr", Stderr(interrupt=True))
-    out = tmp_path / "stopped"
-    # A slow rate (about 2 s of run): the interrupt is pressed at the first progress line the
-    # calling thread writes, which it does every 0.1 s, and a run of 0.6 s could end first on a
-    # loaded machine (CI, 2026-12-25: "DID NOT RAISE").
-    args = dict(specimen=spec, threads=1, max_strain=0.01, strain_rate=0.03)
-    with pytest.raises(KeyboardInterrupt):
-        dem.uniaxial(out=out, **args)
+    # Ctrl-C as an interpreter or a notebook has it: a process started in the background of a
+    # non-interactive shell inherits SIGINT ignored, and then interrupt_main() does nothing
+    # (the test said "DID NOT RAISE" when CI itself was started that way).
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        monkeypatch.setattr(sys, "stderr", Stderr(interrupt=True))
+        out = tmp_path / "stopped"
+        args = dict(specimen=spec, threads=1, max_strain=0.01)
+        with pytest.raises(KeyboardInterrupt):
+            dem.uniaxial(out=out, **args)
+    finally:
+        signal.signal(signal.SIGINT, old)
     assert (out / "checkpoint.bin").is_file()
     assert json.loads((out / "summary.json").read_text())["complete"] is False
     r = dem.resume(out)
