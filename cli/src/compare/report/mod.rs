@@ -639,13 +639,11 @@ pub fn write_folder(
     measured: &[Measured],
 ) -> crate::error::Result<String> {
     use crate::output::atomic;
-    let json = serde_json::to_string_pretty(rep)
-        .map_err(|e| crate::error::CliError::Other(e.to_string()))?;
     crate::output::create_dir(dir)?;
     for (name, svg) in plots {
         atomic::write(&dir.join(name), svg.as_bytes())?;
     }
-    atomic::write(&dir.join("report.json"), format!("{json}\n").as_bytes())?;
+    let json = atomic::write_json(&dir.join("report.json"), rep)?;
     atomic::write(&dir.join("report.html"), html(rep, measured)?.as_bytes())?;
     Ok(json)
 }

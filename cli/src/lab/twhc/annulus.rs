@@ -95,7 +95,8 @@ pub struct AnnulusState {
 pub struct Annulus<R: Real, E: Effect<R> = ()> {
     w: LabWorld<R, E>,
     cfg: TwhcConfig,
-    // The time step and the disk count are the world's (`dt()`, `particles()`), not copies.
+    // The time step and the disk count are read from the world (`dt()`, `w.disks()`), not
+    // kept as copies.
     steps_per_point: u64,
     st: AnnulusState,
 }
