@@ -98,6 +98,13 @@ def gap(d, truth, other):
     return chi2(other) - chi2(truth)
 
 
+def margin(d, truth):
+    """The truth's smallest χ² gap to another candidate (none included): above 0 the truth fits
+    best, above 3.84 every other candidate is ruled out. A finer measure than the decision of
+    whether a test moved the evidence toward the truth."""
+    return min(gap(d, truth, x) for x in ["none"] + list(d["evidence"]) if x != truth)
+
+
 def campaigns(args):
     out = []
     for seed in args.seeds:
@@ -123,6 +130,7 @@ def table(args):
     n = before = after = rand = asked_n = 0
     wins = losses = ties = 0
     pred_ach = []
+    margins = []
     for path, c in campaigns(args):
         name = os.path.basename(path)[:-4]
         t = c["effect"]
@@ -157,6 +165,8 @@ def table(args):
             wins += a0 and not r0
             losses += r0 and not a0
             ties += a0 == r0
+            if t != "none":
+                margins.append((name, margin(first, t), margin(a, t), margin(r, t)))
             for p in nt["pairs"]:
                 if p["truth"] == t:
                     pred_ach.append((name, p["taken_for"], p["chi2"], gap(a, t, p["taken_for"])))
@@ -176,9 +186,22 @@ def table(args):
              f"random did not: {wins}; the reverse: {losses}; same outcome: {ties}"]
     if pred_ach:
         within = sum(1 for *_, p, q in pred_ach if abs(q - p) <= 2 * math.sqrt(max(p, 0)) + 2)
+        ratios = sorted(q / p for *_, p, q in pred_ach if p > 0)
+        right = sum(1 for *_, p, q in pred_ach if q > 0)
+        apart = sum(1 for *_, p, q in pred_ach if q > 3.84)
         lines += [f"- predicted against achieved gap, truth's pairs of the asked test: "
                   f"{within} of {len(pred_ach)} within 2 sqrt(predicted) + 2 (the noise of a "
-                  f"chi-square gap of one degree of freedom)"]
+                  f"chi-square gap of one degree of freedom); achieved / predicted: median "
+                  f"{ratios[len(ratios) // 2]:.2f} (range {ratios[0]:.2f} to {ratios[-1]:.2f}); "
+                  f"the truth fits better after the test in {right} of {len(pred_ach)}, by more "
+                  f"than 3.84 (the other one ruled out) in {apart}"]
+    if margins:
+        better = sum(1 for _, _, a, r in margins if a > r)
+        lines += [f"- the truth's margin (its smallest χ² gap to another candidate) after the "
+                  f"asked test against after the random one, campaigns with an effect: larger "
+                  f"in {better} of {len(margins)} (before / asked / random: "
+                  + "; ".join(f"{n} {b:.1f} / {a:.1f} / {r:.1f}" for n, b, a, r in margins)
+                  + ")"]
     lines += ["", "| campaign | truth | strength | before | asked test | after it | random test "
               "| after it |", "|---|---|---|---|---|---|---|---|"] + rows
     if pred_ach:
