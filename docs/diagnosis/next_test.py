@@ -187,12 +187,13 @@ def table(args):
     if pred_ach:
         within = sum(1 for *_, p, q in pred_ach if abs(q - p) <= 2 * math.sqrt(max(p, 0)) + 2)
         ratios = sorted(q / p for *_, p, q in pred_ach if p > 0)
+        ratio = (f"median {ratios[len(ratios) // 2]:.2f} (range {ratios[0]:.2f} to "
+                 f"{ratios[-1]:.2f})" if ratios else "none (no predicted gap above 0)")
         right = sum(1 for *_, p, q in pred_ach if q > 0)
         apart = sum(1 for *_, p, q in pred_ach if q > 3.84)
         lines += [f"- predicted against achieved gap, truth's pairs of the asked test: "
                   f"{within} of {len(pred_ach)} within 2 sqrt(predicted) + 2 (the noise of a "
-                  f"chi-square gap of one degree of freedom); achieved / predicted: median "
-                  f"{ratios[len(ratios) // 2]:.2f} (range {ratios[0]:.2f} to {ratios[-1]:.2f}); "
+                  f"chi-square gap of one degree of freedom); achieved / predicted: {ratio}; "
                   f"the truth fits better after the test in {right} of {len(pred_ach)}, by more "
                   f"than 3.84 (the other one ruled out) in {apart}"]
     if margins:
